@@ -1,0 +1,111 @@
+"""Nussbaum functions and the registry that names them.
+
+A Nussbaum function N(zeta) swings between arbitrarily large positive and
+negative averages as zeta grows, which is what lets one scalar gain find an
+unknown control direction.  Each entry of :data:`NUSSBAUM_FUNCTIONS` is a
+plain function of a scalar or an array; scenarios refer to them by name.
+"""
+
+from collections.abc import Callable
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+NussbaumFunction = Callable[[ArrayLike], NDArray[np.float64] | float]
+
+
+def zeta2_cos(zeta: ArrayLike) -> NDArray[np.float64] | float:
+    """Return ``zeta**2 * cos(zeta)``, the paper's choice (N(0) = 0).
+
+    Parameters
+    ----------
+    zeta : array_like
+        Nussbaum argument.
+
+    Returns
+    -------
+    float or ndarray
+        N(zeta), with the shape of `zeta`.
+    """
+    z = np.asarray(zeta, dtype=float)
+    return z * z * np.cos(z)
+
+
+def exp_cos(zeta: ArrayLike) -> NDArray[np.float64] | float:
+    """Return ``exp(zeta**2 / 2) * (zeta**2 + 2) * sin(zeta)``, a faster-growing classic.
+
+    Parameters
+    ----------
+    zeta : array_like
+        Nussbaum argument.
+
+    Returns
+    -------
+    float or ndarray
+        N(zeta), with the shape of `zeta`.
+    """
+    z = np.asarray(zeta, dtype=float)
+    return np.exp(0.5 * z * z) * (z * z + 2.0) * np.sin(z)
+
+
+def zeta_cos_sqrt(zeta: ArrayLike) -> NDArray[np.float64] | float:
+    """Return ``zeta * cos(sqrt(|zeta|))``, a slowly switching Nussbaum function.
+
+    Parameters
+    ----------
+    zeta : array_like
+        Nussbaum argument.
+
+    Returns
+    -------
+    float or ndarray
+        N(zeta), with the shape of `zeta`.
+    """
+    z = np.asarray(zeta, dtype=float)
+    return z * np.cos(np.sqrt(np.abs(z)))
+
+
+NUSSBAUM_FUNCTIONS: dict[str, NussbaumFunction] = {
+    "zeta2_cos": zeta2_cos,
+    "exp_cos": exp_cos,
+    "zeta_cos_sqrt": zeta_cos_sqrt,
+}
+
+
+def nussbaum_function(name: str) -> NussbaumFunction:
+    """Look a Nussbaum function up by its registry name.
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`NUSSBAUM_FUNCTIONS`.
+
+    Returns
+    -------
+    callable
+        The function N(zeta).
+
+    Raises
+    ------
+    KeyError
+        If no function has that name.
+    """
+    return NUSSBAUM_FUNCTIONS[name]
+
+
+def count_sign_changes(values: ArrayLike) -> int:
+    """Count the sign changes in a sampled signal, skipping exact zeros.
+
+    Parameters
+    ----------
+    values : array_like
+        Samples of N(zeta(t)) in time order.
+
+    Returns
+    -------
+    int
+        How many times consecutive non-zero samples differ in sign.
+    """
+    signs = np.sign(np.asarray(values, dtype=float))
+    signs = signs[signs != 0]
+    return int(np.count_nonzero(signs[1:] != signs[:-1]))
