@@ -1,0 +1,399 @@
+"""Load a scenario file and validate it into frozen dataclasses.
+
+A scenario is one JSON experiment: the plant FMU and how the controller's
+signals map onto it, the reference trajectory, the controller, the
+simulation settings and what to write.  ``docs/scenario-format.md`` documents
+every field.  Validation has two layers: the JSON Schema shipped beside this
+module (types, ranges, unknown keys), then the cross-field checks that a
+schema cannot express (joint counts, a missing FMU file, the output interval).
+Every failure raises :class:`~fmu_ctrl.exceptions.ScenarioError` naming the
+file and the field.
+"""
+
+import hashlib
+import json
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from functools import cache
+from importlib import resources
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any
+
+import jsonschema
+import numpy as np
+
+from fmu_ctrl.controller import NussbaumPIDGains
+from fmu_ctrl.exceptions import ScenarioError
+from fmu_ctrl.nussbaum import NUSSBAUM_FUNCTIONS
+from fmu_ctrl.reference import SinusoidReference
+
+BUILTIN_PLANT = "builtin"
+
+
+@dataclass(frozen=True)
+class PlantConfig:
+    """Which FMU is the plant and how the controller's signals map onto it.
+
+    Attributes
+    ----------
+    fmu : str
+        ``"builtin"`` for the project's own two-link arm, else an absolute path.
+    parameters : Mapping[str, float]
+        Start values to set, by FMI variable name (kappa already expanded).
+    inputs, positions, velocities : tuple of str
+        FMI names receiving u, giving q, giving q_dot; one per joint.
+    torques : tuple of str
+        FMI names giving the applied torque, recorded if present; may be empty.
+    """
+
+    fmu: str
+    parameters: Mapping[str, float]
+    inputs: tuple[str, ...]
+    positions: tuple[str, ...]
+    velocities: tuple[str, ...]
+    torques: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    """The Nussbaum PID's design: gains, Nussbaum function, RBF layout."""
+
+    gains: NussbaumPIDGains
+    nussbaum: str = "zeta2_cos"
+    rbf_nodes: int = 20
+    rbf_span: tuple[float, float] = (-12.5, 12.5)
+    rbf_width: float = 1.0
+    initial_zeta: float = 0.0
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Bounds that end a run as diverged, and the wall-clock budget."""
+
+    max_abs_q: float = 1.0e3
+    max_abs_u: float = 1.0e7
+    max_zeta: float = 1.0e4
+    max_wall_time: float = 600.0
+
+
+@dataclass(frozen=True)
+class SimulationConfig:
+    """How the closed loop is integrated and sampled."""
+
+    stop_time: float
+    mode: str = "continuous"
+    solver: str = "LSODA"
+    rtol: float = 1.0e-6
+    atol: float = 1.0e-8
+    max_step: float = math.inf
+    output_interval: float = 0.01
+    limits: Limits = field(default_factory=Limits)
+
+
+@dataclass(frozen=True)
+class OutputConfig:
+    """Where results go and which files are written."""
+
+    directory: Path
+    csv: bool = True
+    summary: bool = True
+    figures: bool = True
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One validated experiment."""
+
+    name: str
+    source: str
+    content_hash: str
+    plant: PlantConfig
+    reference: SinusoidReference
+    controller: ControllerConfig
+    simulation: SimulationConfig
+    output: OutputConfig
+
+    @property
+    def joints(self) -> int:
+        """Number of joints n."""
+        return self.reference.joints
+
+
+@cache
+def scenario_schema() -> dict[str, Any]:
+    """Return the JSON Schema of scenario files shipped with the package.
+
+    Returns
+    -------
+    dict
+    """
+    text = resources.files("fmu_ctrl").joinpath("scenario.schema.json").read_text("utf-8")
+    return json.loads(text)
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read, validate and convert a scenario file.
+
+    Parameters
+    ----------
+    path : str or Path
+        The JSON file.
+
+    Returns
+    -------
+    Scenario
+
+    Raises
+    ------
+    ScenarioError
+        For a missing, unreadable or invalid file; the message names the field.
+    """
+    source = str(path)
+    document = read_scenario_document(Path(path))
+    validate_document(document, source)
+    return scenario_from_document(document, Path(path), source)
+
+
+def read_scenario_document(path: Path) -> dict[str, Any]:
+    """Parse a scenario file strictly: UTF-8, no duplicate keys, no NaN or Infinity.
+
+    Parameters
+    ----------
+    path : Path
+        The JSON file.
+
+    Returns
+    -------
+    dict
+        The parsed document.
+
+    Raises
+    ------
+    ScenarioError
+        If the file cannot be read or is not strict JSON.
+    """
+    source = str(path)
+    try:
+        raw = path.read_bytes()
+    except FileNotFoundError:
+        raise ScenarioError(source, "", "no such file") from None
+    except OSError as exc:
+        raise ScenarioError(source, "", f"cannot read: {exc.strerror}") from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(source, "", f"not UTF-8 (byte {exc.start})") from None
+
+    def refuse_constant(name: str) -> float:
+        raise ScenarioError(source, "", f"{name} is not a JSON number")
+
+    def refuse_duplicates(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+        seen: dict[str, Any] = {}
+        for key, value in pairs:
+            if key in seen:
+                raise ScenarioError(source, "", f"duplicate key {key!r}")
+            seen[key] = value
+        return seen
+
+    try:
+        document = json.loads(
+            text, object_pairs_hook=refuse_duplicates, parse_constant=refuse_constant
+        )
+    except json.JSONDecodeError as exc:
+        raise ScenarioError(
+            source, "", f"not valid JSON: {exc.msg} at line {exc.lineno} column {exc.colno}"
+        ) from None
+    if not isinstance(document, dict):
+        raise ScenarioError(source, "", "the top level must be a JSON object")
+    return document
+
+
+def validate_document(document: dict[str, Any], source: str) -> None:
+    """Check a parsed document against the schema and the cross-field rules.
+
+    Parameters
+    ----------
+    document : dict
+        Parsed scenario.
+    source : str
+        File name for messages.
+
+    Raises
+    ------
+    ScenarioError
+        On the first problem, in a deterministic order.
+    """
+    validator = jsonschema.Draft202012Validator(scenario_schema())
+    errors = sorted(validator.iter_errors(document), key=schema_error_sort_key)
+    if errors:
+        raise schema_error_to_scenario_error(errors[0], source)
+    check_cross_fields(document, source)
+
+
+def schema_error_sort_key(error: jsonschema.ValidationError) -> tuple[str, str]:
+    """Order schema errors by location so the first reported is always the same."""
+    return (json_path(error.absolute_path), error.validator)
+
+
+def json_path(parts: Any) -> str:
+    """Return a deque of JSON path parts as ``a.b[2].c``."""
+    text = ""
+    for part in parts:
+        text += f"[{part}]" if isinstance(part, int) else (f".{part}" if text else str(part))
+    return text
+
+
+def schema_error_to_scenario_error(error: jsonschema.ValidationError, source: str) -> ScenarioError:
+    """Turn a jsonschema error into a one-line ScenarioError naming the field."""
+    where = json_path(error.absolute_path)
+    if error.validator == "additionalProperties":
+        allowed = set(error.schema.get("properties", {}))
+        unknown = sorted(set(error.instance) - allowed)
+        key = f"{where}.{unknown[0]}" if where else unknown[0]
+        return ScenarioError(source, key, f"unknown key (allowed: {', '.join(sorted(allowed))})")
+    if error.validator == "required":
+        missing = [k for k in error.validator_value if k not in error.instance]
+        key = f"{where}.{missing[0]}" if where else missing[0]
+        return ScenarioError(source, key, "required key is missing")
+    if error.validator == "type":
+        return ScenarioError(
+            source, where, f"expected {error.validator_value}, got {json.dumps(error.instance)}"
+        )
+    return ScenarioError(source, where, error.message)
+
+
+def check_cross_fields(document: dict[str, Any], source: str) -> None:
+    """Apply the rules the schema cannot express."""
+    joints = len(document["reference"]["joints"])
+    plant = document["plant"]
+    kappa = plant.get("kappa")
+    if kappa is not None and (len(kappa) != joints or any(len(row) != joints for row in kappa)):
+        raise ScenarioError(source, "plant.kappa", f"must be {joints}x{joints} (one row per joint)")
+    for key in ("inputs", "positions", "velocities", "torques"):
+        names = plant.get(key)
+        if names is not None and len(names) != joints:
+            raise ScenarioError(
+                source, f"plant.{key}", f"has {len(names)} names, the reference has {joints} joints"
+            )
+    name = document["controller"].get("nussbaum", "zeta2_cos")
+    if name not in NUSSBAUM_FUNCTIONS:
+        raise ScenarioError(
+            source,
+            "controller.nussbaum",
+            f"unknown Nussbaum function {name!r} (known: {', '.join(NUSSBAUM_FUNCTIONS)})",
+        )
+    span = document["controller"].get("rbf", {}).get("center_span")
+    if span is not None and not span[0] < span[1]:
+        raise ScenarioError(source, "controller.rbf.center_span", "must be [low, high], low < high")
+    simulation = document["simulation"]
+    interval = simulation.get("output_interval", SimulationConfig.output_interval)
+    if interval > simulation["stop_time"]:
+        raise ScenarioError(
+            source, "simulation.output_interval", "is longer than simulation.stop_time"
+        )
+    fmu = plant["fmu"]
+    if fmu != BUILTIN_PLANT and not resolve_relative(Path(source), fmu).is_file():
+        raise ScenarioError(source, "plant.fmu", f"no such FMU file: {fmu}")
+
+
+def resolve_relative(scenario_path: Path, name: str) -> Path:
+    """Resolve a path written in a scenario relative to the scenario's folder."""
+    path = Path(name).expanduser()
+    return path if path.is_absolute() else (scenario_path.parent / path).resolve()
+
+
+def scenario_from_document(document: dict[str, Any], path: Path, source: str) -> Scenario:
+    """Convert a validated document into a :class:`Scenario`."""
+    name = document.get("name", path.stem)
+    output = document.get("output", {})
+    return Scenario(
+        name=name,
+        source=source,
+        content_hash=content_hash(document),
+        plant=plant_from_document(document["plant"], len(document["reference"]["joints"]), path),
+        reference=reference_from_document(document["reference"]),
+        controller=controller_from_document(document["controller"]),
+        simulation=simulation_from_document(document["simulation"]),
+        output=OutputConfig(
+            directory=Path(output.get("directory", f"results/{name}")),
+            csv=output.get("csv", True),
+            summary=output.get("summary", True),
+            figures=output.get("figures", True),
+        ),
+    )
+
+
+def content_hash(document: dict[str, Any]) -> str:
+    """Return the sha256 of the document's canonical JSON (key order and spacing ignored)."""
+    canonical = json.dumps(document, sort_keys=True, separators=(",", ":"), ensure_ascii=True)
+    return hashlib.sha256(canonical.encode("ascii")).hexdigest()
+
+
+def joint_names(prefix: str, joints: int) -> tuple[str, ...]:
+    """Return FMI array-style names ``prefix[1] .. prefix[n]``."""
+    return tuple(f"{prefix}[{i}]" for i in range(1, joints + 1))
+
+
+def plant_from_document(plant: dict[str, Any], joints: int, path: Path) -> PlantConfig:
+    """Build the plant configuration, expanding kappa into ``kappa[i,j]`` parameters."""
+    parameters = {k: float(v) for k, v in plant.get("parameters", {}).items()}
+    for i, row in enumerate(plant.get("kappa", [])):
+        for j, value in enumerate(row):
+            parameters[f"kappa[{i + 1},{j + 1}]"] = float(value)
+    fmu = plant["fmu"]
+    return PlantConfig(
+        fmu=fmu if fmu == BUILTIN_PLANT else str(resolve_relative(path, fmu)),
+        parameters=MappingProxyType(parameters),
+        inputs=tuple(plant.get("inputs", joint_names("u", joints))),
+        positions=tuple(plant.get("positions", joint_names("q", joints))),
+        velocities=tuple(plant.get("velocities", joint_names("qd", joints))),
+        torques=tuple(
+            plant.get("torques", joint_names("tau", joints) if fmu == BUILTIN_PLANT else ())
+        ),
+    )
+
+
+def reference_from_document(reference: dict[str, Any]) -> SinusoidReference:
+    """Build the per-joint sinusoid reference."""
+    joints = reference["joints"]
+
+    def column(key: str) -> np.ndarray:
+        return np.array([float(j.get(key, 0.0)) for j in joints])
+
+    return SinusoidReference(
+        amplitude=column("amplitude"),
+        angular_frequency=column("angular_frequency"),
+        phase=column("phase"),
+        offset=column("offset"),
+    )
+
+
+def controller_from_document(controller: dict[str, Any]) -> ControllerConfig:
+    """Build the controller configuration."""
+    rbf = controller.get("rbf", {})
+    defaults = ControllerConfig(gains=None)  # type: ignore[arg-type]
+    return ControllerConfig(
+        gains=NussbaumPIDGains(
+            gamma=float(controller["gamma"]),
+            k_delta=float(controller["k_delta"]),
+            alpha=float(controller["alpha"]),
+            adaptation_gain=float(controller["adaptation_gain"]),
+            sigma=float(controller["sigma"]),
+        ),
+        nussbaum=controller.get("nussbaum", defaults.nussbaum),
+        rbf_nodes=int(rbf.get("nodes", defaults.rbf_nodes)),
+        rbf_span=tuple(float(v) for v in rbf.get("center_span", defaults.rbf_span)),
+        rbf_width=float(rbf.get("width", defaults.rbf_width)),
+        initial_zeta=float(controller.get("initial_zeta", defaults.initial_zeta)),
+    )
+
+
+def simulation_from_document(simulation: dict[str, Any]) -> SimulationConfig:
+    """Build the simulation configuration, filling defaults."""
+    given = {
+        k: (v if isinstance(v, str) else float(v)) for k, v in simulation.items() if k != "limits"
+    }
+    limits = Limits(**{k: float(v) for k, v in simulation.get("limits", {}).items()})
+    return SimulationConfig(**given, limits=limits)
