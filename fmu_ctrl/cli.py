@@ -1,0 +1,179 @@
+"""The ``fmu-ctrl`` command line: parse, call the library, print, set the exit status.
+
+Exit status: 0 success, 1 a run that failed or diverged (results up to there
+are written), 2 bad input (one line on stderr, no traceback), 130 interrupted.
+"""
+
+import argparse
+import sys
+from collections.abc import Sequence
+from dataclasses import replace
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from fmu_ctrl import __version__
+from fmu_ctrl.exceptions import FmuCtrlError, InputError
+
+if TYPE_CHECKING:
+    from fmu_ctrl.master import SimulationResult
+
+EXIT_OK, EXIT_FAILED, EXIT_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """Return the argument parser with every sub-command."""
+    parser = argparse.ArgumentParser(
+        prog="fmu-ctrl",
+        description="Nussbaum-function PID control of manipulator plant FMUs.",
+    )
+    parser.add_argument("--version", action="version", version=f"fmu-ctrl {__version__}")
+    commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    simulate = commands.add_parser("simulate", help="run a scenario and write its results")
+    simulate.add_argument("scenario", type=Path, help="scenario JSON file")
+    simulate.add_argument("--out", type=Path, help="output folder (default: the scenario's)")
+    simulate.add_argument("--stop-time", type=positive_float, help="override the stop time [s]")
+    simulate.add_argument("--quiet", action="store_true", help="no progress bar, no summary")
+    simulate.set_defaults(handler=run_simulate)
+
+    build = commands.add_parser("build-plant", help="build the built-in plant FMU")
+    build.add_argument("-o", "--output", type=Path, required=True, help="FMU file to write")
+    build.set_defaults(handler=run_build_plant)
+    return parser
+
+
+def positive_float(text: str) -> float:
+    """Parse a command-line number that must be finite and > 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not (value > 0 and value != float("inf")):
+        raise argparse.ArgumentTypeError(f"must be a finite number > 0: {text!r}")
+    return value
+
+
+def run_simulate(args: argparse.Namespace) -> int:
+    """Run ``fmu-ctrl simulate``."""
+    from fmu_ctrl.master import simulate
+    from fmu_ctrl.output import write_outputs
+    from fmu_ctrl.scenario import load_scenario
+
+    scenario = load_scenario(args.scenario)
+    if args.stop_time is not None:
+        stop = args.stop_time
+        interval = min(scenario.simulation.output_interval, stop)
+        simulation = replace(scenario.simulation, stop_time=stop, output_interval=interval)
+        scenario = replace(scenario, simulation=simulation)
+    directory = args.out if args.out is not None else scenario.output.directory
+    with progress_bar(scenario.simulation.stop_time, args.quiet) as progress:
+        result = simulate(scenario, progress)
+    written = write_outputs(result, scenario, directory)
+    if not args.quiet:
+        print_run_summary(result, directory, written)
+    if result.status != "ok":
+        print(f"fmu-ctrl: {result.status}: {result.message}", file=sys.stderr)
+        print(f"fmu-ctrl: results up to t = {result.end_time:g} s are in {directory}",
+              file=sys.stderr)  # fmt: skip
+    return {"ok": EXIT_OK, "interrupted": EXIT_INTERRUPTED}.get(result.status, EXIT_FAILED)
+
+
+class progress_bar:  # noqa: N801 - used like a function in a with-statement
+    """A tqdm bar over simulated time on stderr, off when quiet or not a terminal.
+
+    Parameters
+    ----------
+    stop_time : float
+        Simulated time at 100 %.
+    quiet : bool
+        Disable the bar.
+    """
+
+    def __init__(self, stop_time: float, quiet: bool) -> None:
+        from tqdm import tqdm
+
+        self._bar = tqdm(
+            total=stop_time,
+            unit="s",
+            desc="simulating",
+            file=sys.stderr,
+            disable=quiet or not sys.stderr.isatty(),
+            bar_format="{desc}: {percentage:3.0f}%|{bar}| t = {n:.2f}/{total:g} s [{elapsed}]",
+        )
+        self._shown = 0.0
+
+    def __enter__(self) -> "progress_bar":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._bar.close()
+
+    def __call__(self, t: float) -> None:
+        """Advance the bar to simulated time `t`."""
+        if t > self._shown:
+            self._bar.update(t - self._shown)
+            self._shown = t
+
+
+def print_run_summary(result: "SimulationResult", directory: Path, written: list[Path]) -> None:
+    """Print the end-of-run figures a user looks at first."""
+    from fmu_ctrl.metrics import nussbaum_diagnostics, tracking_metrics
+
+    data = result.data
+    print(f"status      {result.status} at t = {result.end_time:g} s")
+    if len(data) > 1:
+        m = tracking_metrics(data)
+        z = nussbaum_diagnostics(data)
+
+        def fmt(values: list[float]) -> str:
+            return "  ".join(f"{v:.4g}" for v in values)
+
+        print(f"final |e|   {fmt(m['final_abs_e'])} rad")
+        print(f"max |e|     {fmt(m['max_abs_e_last_quarter'])} rad over the last quarter")
+        print(f"max |u|     {fmt(m['max_abs_u'])}")
+        print(f"zeta        {z['final_zeta']:.4g} final, N(zeta) changed sign "
+              f"{z['N_sign_changes']} times")  # fmt: skip
+    stats = result.solver_stats
+    print(f"solver      {stats.get('nfev', 0)} rhs evaluations, {stats.get('steps', 0)} steps, "
+          f"{result.wall_time:.2f} s wall")  # fmt: skip
+    print(f"results     {directory}/ ({len(written)} files)")
+
+
+def run_build_plant(args: argparse.Namespace) -> int:
+    """Run ``fmu-ctrl build-plant``."""
+    from fmu_ctrl.build import build_plant
+
+    path = build_plant(args.output)
+    print(f"wrote {path}")
+    return EXIT_OK
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``fmu-ctrl`` console script.
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        Arguments without the program name; ``sys.argv[1:]`` by default.
+
+    Returns
+    -------
+    int
+        Exit status.
+    """
+    args = build_parser().parse_args(argv)
+    try:
+        return args.handler(args)
+    except InputError as exc:
+        print(f"fmu-ctrl: error: {exc}", file=sys.stderr)
+        return EXIT_INPUT
+    except FmuCtrlError as exc:
+        print(f"fmu-ctrl: error: {exc}", file=sys.stderr)
+        return EXIT_FAILED
+    except KeyboardInterrupt:
+        print("fmu-ctrl: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+
+
+if __name__ == "__main__":
+    sys.exit(main())

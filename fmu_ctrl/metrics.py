@@ -1,0 +1,91 @@
+"""Tracking metrics and Nussbaum diagnostics computed from sampled results."""
+
+from typing import Any
+
+import numpy as np
+from scipy.integrate import trapezoid
+
+from fmu_ctrl.nussbaum import count_sign_changes
+
+TAIL_FRACTION = 0.25
+
+
+def joint_columns(data: np.ndarray, signal: str) -> np.ndarray:
+    """Return the per-joint columns ``signal[1..n]`` as an array of shape (samples, n).
+
+    Parameters
+    ----------
+    data : numpy structured array
+        Results with FMI-style column names.
+    signal : str
+        Signal name, e.g. ``"e"`` or ``"u"``.
+
+    Returns
+    -------
+    ndarray
+    """
+    names = [n for n in data.dtype.names if n.startswith(f"{signal}[")]
+    return np.column_stack([data[n] for n in names]) if names else np.zeros((len(data), 0))
+
+
+def tracking_metrics(data: np.ndarray) -> dict[str, Any]:
+    """Return per-joint tracking figures of a run.
+
+    RMS and max |e| over the whole run and over its last quarter, IAE, ISE,
+    max |u|, the integral of u^2, the final |e|; integrals by the trapezoid rule
+    on the output grid.
+
+    Parameters
+    ----------
+    data : numpy structured array
+        Results of a run (``time``, ``e[i]``, ``u[i]`` columns).
+
+    Returns
+    -------
+    dict
+        Lists with one entry per joint.
+    """
+    t = data["time"]
+    e = joint_columns(data, "e")
+    u = joint_columns(data, "u")
+    tail = t >= t[0] + (1.0 - TAIL_FRACTION) * (t[-1] - t[0])
+
+    def per_joint(values: np.ndarray) -> list[float]:
+        return [float(v) for v in values]
+
+    return {
+        "rms_e": per_joint(np.sqrt(np.mean(e**2, axis=0))),
+        "max_abs_e": per_joint(np.max(np.abs(e), axis=0)),
+        "rms_e_last_quarter": per_joint(np.sqrt(np.mean(e[tail] ** 2, axis=0))),
+        "max_abs_e_last_quarter": per_joint(np.max(np.abs(e[tail]), axis=0)),
+        "final_abs_e": per_joint(np.abs(e[-1])),
+        "iae": per_joint(trapezoid(np.abs(e), t, axis=0)),
+        "ise": per_joint(trapezoid(e**2, t, axis=0)),
+        "max_abs_u": per_joint(np.max(np.abs(u), axis=0)),
+        "integral_u_squared": per_joint(trapezoid(u**2, t, axis=0)),
+    }
+
+
+def nussbaum_diagnostics(data: np.ndarray) -> dict[str, Any]:
+    """Return the Nussbaum gain's story: final zeta, N, and where N changed sign.
+
+    Parameters
+    ----------
+    data : numpy structured array
+        Results with ``zeta`` and ``N`` columns.
+
+    Returns
+    -------
+    dict
+    """
+    n = data["N"]
+    signs = np.sign(n)
+    nonzero = np.flatnonzero(signs)
+    flips = nonzero[1:][signs[nonzero[1:]] != signs[nonzero[:-1]]]
+    return {
+        "final_zeta": float(data["zeta"][-1]),
+        "final_N": float(n[-1]),
+        "max_zeta": float(np.max(data["zeta"])),
+        "N_sign_changes": count_sign_changes(n),
+        "N_sign_change_times": [round(float(data["time"][k]), 12) for k in flips],
+    }

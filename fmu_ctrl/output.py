@@ -1,0 +1,157 @@
+"""Writing a run's results: results.csv, summary.json and the figures.
+
+Every file is written to a temporary name in the target folder and renamed
+into place, so an interrupted write never leaves a file that looks complete.
+"""
+
+import io
+import json
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+from fmu_ctrl.master import SimulationResult
+from fmu_ctrl.metrics import nussbaum_diagnostics, tracking_metrics
+from fmu_ctrl.plots import paper_figures
+from fmu_ctrl.scenario import Scenario
+
+CSV_FORMAT = "%.17g"  # round-trips every double: no precision lost
+
+
+def atomic_write_bytes(path: Path, payload: bytes) -> None:
+    """Write bytes to `path` through a temporary file and a rename.
+
+    Parameters
+    ----------
+    path : Path
+        Destination; its folder must exist.
+    payload : bytes
+    """
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as handle:
+            handle.write(payload)
+        os.chmod(tmp, 0o666 & ~current_umask())  # mkstemp makes 0600; results are for sharing
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def current_umask() -> int:
+    """Return the process umask (reading it means setting it, so set it straight back)."""
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+def results_csv(data: np.ndarray) -> bytes:
+    """Return the results as CSV: a header of FMI-style names, ``time`` first."""
+    buffer = io.StringIO()
+    header = ",".join(f'"{name}"' for name in data.dtype.names)
+    table = np.column_stack([data[name] for name in data.dtype.names]) if len(data) else None
+    buffer.write(header + "\n")
+    if table is not None:
+        # + 0.0 turns -0.0 into 0.0, which otherwise prints as "-0".
+        np.savetxt(buffer, table + 0.0, fmt=CSV_FORMAT, delimiter=",")
+    return buffer.getvalue().encode("ascii")
+
+
+def summary_document(result: SimulationResult, scenario: Scenario) -> dict[str, Any]:
+    """Return the summary.json content of a run.
+
+    Wall-clock figures are kept under the single key ``timing`` so that two runs
+    of the same scenario differ nowhere else.
+
+    Parameters
+    ----------
+    result : SimulationResult
+    scenario : Scenario
+
+    Returns
+    -------
+    dict
+    """
+    data = result.data
+    metrics = tracking_metrics(data) if len(data) > 1 else {}
+    nussbaum = nussbaum_diagnostics(data) if len(data) else {}
+    return {
+        "status": result.status,
+        "message": result.message,
+        "end_time": result.end_time,
+        "stop_time": scenario.simulation.stop_time,
+        "samples": len(data),
+        "scenario": {
+            "name": scenario.name,
+            "source": scenario.source,
+            "content_hash": scenario.content_hash,
+        },
+        "fmu": {
+            "model_name": result.fmu.model_name,
+            "guid": result.fmu.guid,
+            "sha256": result.fmu.sha256,
+        },
+        "simulation": {
+            "mode": scenario.simulation.mode,
+            "solver": scenario.simulation.solver,
+            "rtol": scenario.simulation.rtol,
+            "atol": scenario.simulation.atol,
+            "output_interval": scenario.simulation.output_interval,
+        },
+        "solver_stats": result.solver_stats,
+        "metrics": metrics,
+        "nussbaum": nussbaum,
+        "timing": {"wall_time_s": round(result.wall_time, 4)},
+    }
+
+
+def json_safe(value: Any) -> Any:
+    """Return `value` with every non-finite float replaced by None (JSON has no NaN)."""
+    if isinstance(value, float):
+        return value if np.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: json_safe(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [json_safe(v) for v in value]
+    return value
+
+
+def write_outputs(result: SimulationResult, scenario: Scenario, directory: Path) -> list[Path]:
+    """Write the files the scenario asks for into `directory`; return them.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        A complete or partial run.
+    scenario : Scenario
+    directory : Path
+        Created if missing.
+
+    Returns
+    -------
+    list of Path
+    """
+    directory.mkdir(parents=True, exist_ok=True)
+    written: list[Path] = []
+    summary = summary_document(result, scenario)
+    if scenario.output.csv:
+        written.append(directory / "results.csv")
+        atomic_write_bytes(written[-1], results_csv(result.data))
+    if scenario.output.figures and len(result.data) > 1:
+        times = summary["nussbaum"]["N_sign_change_times"]
+        for name, fig in paper_figures(result.data, times).items():
+            buffer = io.BytesIO()
+            fig.savefig(buffer, format="png", dpi=110, metadata={"Software": None})
+            plt.close(fig)
+            written.append(directory / name)
+            atomic_write_bytes(written[-1], buffer.getvalue())
+    if scenario.output.summary:
+        # Last, so a summary.json on disk means every other file is already in place.
+        written.append(directory / "summary.json")
+        text = json.dumps(json_safe(summary), indent=2, allow_nan=False, default=str) + "\n"
+        atomic_write_bytes(written[-1], text.encode("utf-8"))
+    return written
