@@ -640,3 +640,15 @@ def test_build_module_does_not_import_fmpy() -> None:
     code = "import sys, fmu_ctrl.build; sys.exit('fmpy' in sys.modules)"
     root = Path(__file__).resolve().parent.parent
     assert subprocess.run([sys.executable, "-c", code], cwd=root).returncode == 0
+
+
+def test_debug_logging_changes_only_the_listed_categories(arm: Arm) -> None:
+    arm.start()
+    arm.fmu.setDebugLogging(True, ["logCalls"])
+    arm.fmu.setDebugLogging(True, ["logStatusError"])  # must not switch logCalls off
+    arm.states()
+    assert ("logCalls", "fmi2GetContinuousStates") in [(c, m) for _, c, m in arm.log]
+    arm.fmu.setDebugLogging(False, [])
+    n_traced = len(arm.log)
+    arm.states()
+    assert len(arm.log) == n_traced

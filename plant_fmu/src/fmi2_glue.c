@@ -285,7 +285,7 @@ fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nC
 {
     Instance *inst = (Instance *)c;
     size_t i;
-    fmi2Boolean calls = nCategories == 0 ? loggingOn : fmi2False;
+    fmi2Boolean calls;
 
     if (!admit(inst, "fmi2SetDebugLogging", MODES_ANY)) {
         return fmi2Error;
@@ -293,6 +293,8 @@ fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nC
     if (!check_values(inst, "fmi2SetDebugLogging", categories, nCategories)) {
         return fmi2Error;
     }
+    /* No categories: switch all; otherwise only the listed ones change. */
+    calls = nCategories == 0 ? loggingOn : inst->log_calls;
     for (i = 0; i < nCategories; i++) {
         if (categories[i] == NULL) {
             return fail(inst, "fmi2SetDebugLogging", "category %lu is NULL", (unsigned long)i);
