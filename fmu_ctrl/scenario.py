@@ -30,6 +30,41 @@ from fmu_ctrl.nussbaum import NUSSBAUM_FUNCTIONS
 from fmu_ctrl.reference import SinusoidReference
 
 BUILTIN_PLANT = "builtin"
+BUILTIN_DEFAULT_MODEL = "TwoLinkArm"
+MODEL_EXCHANGE, CO_SIMULATION = "model_exchange", "co_simulation"
+
+
+@dataclass(frozen=True)
+class Signal:
+    """One FMU variable mapped onto a controller signal.
+
+    Attributes
+    ----------
+    name : str
+        FMI variable name.
+    scale : float
+        Unit or sign factor: FMU input = scale * u; q = scale * FMU output.
+    """
+
+    name: str
+    scale: float = 1.0
+
+
+@dataclass(frozen=True)
+class VelocityEstimator:
+    """How q_dot is obtained when the FMU gives positions only.
+
+    Attributes
+    ----------
+    kind : str
+        ``"backward_difference"`` (sampled mode only) or ``"filtered_derivative"``,
+        the first-order filter ``omega s / (s + omega)``.
+    cutoff_hz : float
+        Cut-off of the filtered derivative, Hz (``omega = 2 pi cutoff_hz``).
+    """
+
+    kind: str
+    cutoff_hz: float = math.inf
 
 
 @dataclass(frozen=True)
@@ -39,21 +74,35 @@ class PlantConfig:
     Attributes
     ----------
     fmu : str
-        ``"builtin"`` for the project's own two-link arm, else an absolute path.
+        An absolute FMU path, or ``"builtin:<Model>"`` for a model built from plant_fmu/.
     parameters : Mapping[str, float]
         Start values to set, by FMI variable name (kappa already expanded).
-    inputs, positions, velocities : tuple of str
-        FMI names receiving u, giving q, giving q_dot; one per joint.
-    torques : tuple of str
-        FMI names giving the applied torque, recorded if present; may be empty.
+    inputs, positions : tuple of Signal
+        FMU variables receiving u and giving q; one per joint.
+    velocities : tuple of Signal
+        FMU variables giving q_dot; empty when a velocity estimator is used.
+    torques : tuple of Signal
+        FMU variables giving the applied torque, recorded if present; may be empty.
+    interface : str or None
+        ``"model_exchange"``, ``"co_simulation"``, or None to choose by mode.
+    velocity_estimator : VelocityEstimator or None
+        Set when q_dot comes from the positions.
     """
 
     fmu: str
     parameters: Mapping[str, float]
-    inputs: tuple[str, ...]
-    positions: tuple[str, ...]
-    velocities: tuple[str, ...]
-    torques: tuple[str, ...]
+    inputs: tuple[Signal, ...]
+    positions: tuple[Signal, ...]
+    velocities: tuple[Signal, ...]
+    torques: tuple[Signal, ...]
+    interface: str | None = None
+    velocity_estimator: VelocityEstimator | None = None
+
+    @property
+    def builtin_model(self) -> str | None:
+        """Model name of a built-in plant, or None for an FMU file."""
+        prefix = f"{BUILTIN_PLANT}:"
+        return self.fmu[len(prefix) :] if self.fmu.startswith(prefix) else None
 
 
 @dataclass(frozen=True)
@@ -73,17 +122,25 @@ class Limits:
     """Bounds that end a run as diverged, and the wall-clock budget."""
 
     max_abs_q: float = 1.0e3
-    max_abs_u: float = 1.0e7
-    max_zeta: float = 1.0e4
+    max_abs_u: float = 1.0e5
+    max_zeta: float = 1.0e3
     max_wall_time: float = 600.0
 
 
 @dataclass(frozen=True)
 class SimulationConfig:
-    """How the closed loop is integrated and sampled."""
+    """How the closed loop is integrated and sampled.
+
+    In ``"sampled"`` mode the controller runs every `period` seconds (forward
+    Euler on its states, zero-order hold on u) and the plant is advanced between
+    samples: a model-exchange FMU by scipy's ``dopri5`` restarted at each sample
+    (with `rtol`, `atol`), a co-simulation FMU by `substeps` calls of doStep.
+    """
 
     stop_time: float
     mode: str = "continuous"
+    period: float | None = None
+    substeps: int = 1
     solver: str = "LSODA"
     rtol: float = 1.0e-6
     atol: float = 1.0e-8
@@ -257,6 +314,19 @@ def schema_error_to_scenario_error(error: jsonschema.ValidationError, source: st
         missing = [k for k in error.validator_value if k not in error.instance]
         key = f"{where}.{missing[0]}" if where else missing[0]
         return ScenarioError(source, key, "required key is missing")
+    if error.validator == "oneOf" and isinstance(error.instance, dict) and error.context:
+        # A {"name", "scale"} object: report what is wrong inside it, not "no branch matched".
+        branches = error.validator_value
+        inner = [
+            e for e in error.context if branches[e.relative_schema_path[0]].get("type") == "object"
+        ]
+        if inner:
+            first = sorted(inner, key=schema_error_sort_key)[0]
+            return schema_error_to_scenario_error(first, source)
+    if error.validator == "oneOf":
+        return ScenarioError(
+            source, where, 'expected a variable name or {"name": ..., "scale": ...}'
+        )
     if error.validator == "type":
         return ScenarioError(
             source, where, f"expected {error.validator_value}, got {json.dumps(error.instance)}"
@@ -277,6 +347,7 @@ def check_cross_fields(document: dict[str, Any], source: str) -> None:
             raise ScenarioError(
                 source, f"plant.{key}", f"has {len(names)} names, the reference has {joints} joints"
             )
+    check_plant_modes(document, source)
     name = document["controller"].get("nussbaum", "zeta2_cos")
     if name not in NUSSBAUM_FUNCTIONS:
         raise ScenarioError(
@@ -294,8 +365,53 @@ def check_cross_fields(document: dict[str, Any], source: str) -> None:
             source, "simulation.output_interval", "is longer than simulation.stop_time"
         )
     fmu = plant["fmu"]
-    if fmu != BUILTIN_PLANT and not resolve_relative(Path(source), fmu).is_file():
+    if fmu.startswith(f"{BUILTIN_PLANT}:") and not fmu[len(BUILTIN_PLANT) + 1 :]:
+        raise ScenarioError(source, "plant.fmu", "name the model: builtin:<Model>")
+    is_builtin = fmu == BUILTIN_PLANT or fmu.startswith(f"{BUILTIN_PLANT}:")
+    if not is_builtin and not resolve_relative(Path(source), fmu).is_file():
         raise ScenarioError(source, "plant.fmu", f"no such FMU file: {fmu}")
+
+
+def check_plant_modes(document: dict[str, Any], source: str) -> None:
+    """Check the interface, the velocity source and the sampling settings fit together."""
+    plant, simulation = document["plant"], document["simulation"]
+    mode = simulation.get("mode", "continuous")
+    estimator = plant.get("velocity_estimator")
+    if estimator is not None and "velocities" in plant:
+        raise ScenarioError(
+            source, "plant.velocity_estimator", "give either plant.velocities or an estimator"
+        )
+    if estimator is not None and estimator["type"] == "filtered_derivative":
+        if "cutoff_hz" not in estimator:
+            raise ScenarioError(
+                source, "plant.velocity_estimator.cutoff_hz", "required key is missing"
+            )
+    if mode == "continuous":
+        if plant.get("interface") == CO_SIMULATION:
+            raise ScenarioError(
+                source, "plant.interface", 'co_simulation needs simulation.mode "sampled"'
+            )
+        if estimator is not None and estimator["type"] == "backward_difference":
+            raise ScenarioError(
+                source, "plant.velocity_estimator.type", "backward_difference needs sampled mode"
+            )
+        for key in ("period", "substeps"):
+            if key in simulation:
+                raise ScenarioError(source, f"simulation.{key}", "only for sampled mode")
+        return
+    period = simulation.get("period")
+    if period is None:
+        raise ScenarioError(source, "simulation.period", "required key is missing")
+    if period > simulation["stop_time"]:
+        raise ScenarioError(source, "simulation.period", "is longer than simulation.stop_time")
+    interval = simulation.get("output_interval", SimulationConfig.output_interval)
+    ratio = interval / period
+    if abs(ratio - round(ratio)) > 1e-9 * ratio:
+        raise ScenarioError(
+            source,
+            "simulation.output_interval",
+            f"must be a whole multiple of the period {period:g}",
+        )
 
 
 def resolve_relative(scenario_path: Path, name: str) -> Path:
@@ -331,9 +447,17 @@ def content_hash(document: dict[str, Any]) -> str:
     return hashlib.sha256(canonical.encode("ascii")).hexdigest()
 
 
-def joint_names(prefix: str, joints: int) -> tuple[str, ...]:
+def joint_names(prefix: str, joints: int) -> list[str]:
     """Return FMI array-style names ``prefix[1] .. prefix[n]``."""
-    return tuple(f"{prefix}[{i}]" for i in range(1, joints + 1))
+    return [f"{prefix}[{i}]" for i in range(1, joints + 1)]
+
+
+def signals_from_document(entries: list[Any]) -> tuple[Signal, ...]:
+    """Return signals from a list of names or ``{"name", "scale"}`` objects."""
+    return tuple(
+        Signal(e) if isinstance(e, str) else Signal(e["name"], float(e.get("scale", 1.0)))
+        for e in entries
+    )
 
 
 def plant_from_document(plant: dict[str, Any], joints: int, path: Path) -> PlantConfig:
@@ -343,14 +467,25 @@ def plant_from_document(plant: dict[str, Any], joints: int, path: Path) -> Plant
         for j, value in enumerate(row):
             parameters[f"kappa[{i + 1},{j + 1}]"] = float(value)
     fmu = plant["fmu"]
+    if fmu == BUILTIN_PLANT:
+        fmu = f"{BUILTIN_PLANT}:{BUILTIN_DEFAULT_MODEL}"
+    builtin = fmu.startswith(f"{BUILTIN_PLANT}:")
+    estimator = plant.get("velocity_estimator")
+    default_velocities = [] if estimator else joint_names("qd", joints)
     return PlantConfig(
-        fmu=fmu if fmu == BUILTIN_PLANT else str(resolve_relative(path, fmu)),
+        fmu=fmu if builtin else str(resolve_relative(path, fmu)),
         parameters=MappingProxyType(parameters),
-        inputs=tuple(plant.get("inputs", joint_names("u", joints))),
-        positions=tuple(plant.get("positions", joint_names("q", joints))),
-        velocities=tuple(plant.get("velocities", joint_names("qd", joints))),
-        torques=tuple(
-            plant.get("torques", joint_names("tau", joints) if fmu == BUILTIN_PLANT else ())
+        inputs=signals_from_document(plant.get("inputs", joint_names("u", joints))),
+        positions=signals_from_document(plant.get("positions", joint_names("q", joints))),
+        velocities=signals_from_document(plant.get("velocities", default_velocities)),
+        torques=signals_from_document(
+            plant.get("torques", joint_names("tau", joints) if builtin else [])
+        ),
+        interface=plant.get("interface"),
+        velocity_estimator=(
+            VelocityEstimator(estimator["type"], float(estimator.get("cutoff_hz", math.inf)))
+            if estimator
+            else None
         ),
     )
 
@@ -393,7 +528,9 @@ def controller_from_document(controller: dict[str, Any]) -> ControllerConfig:
 def simulation_from_document(simulation: dict[str, Any]) -> SimulationConfig:
     """Build the simulation configuration, filling defaults."""
     given = {
-        k: (v if isinstance(v, str) else float(v)) for k, v in simulation.items() if k != "limits"
+        k: (v if isinstance(v, str | int) and k in ("mode", "solver", "substeps") else float(v))
+        for k, v in simulation.items()
+        if k != "limits"
     }
     limits = Limits(**{k: float(v) for k, v in simulation.get("limits", {}).items()})
     return SimulationConfig(**given, limits=limits)

@@ -27,7 +27,9 @@ def test_paper_scenario_loads_with_the_papers_values():
     assert (g.gamma, g.k_delta, g.alpha, g.adaptation_gain, g.sigma) == (0.5, 0.1, 100, 100, 0.1)
     assert s.joints == 2 and s.simulation.stop_time == 20.0
     assert s.plant.parameters["kappa[1,1]"] == 1.0 and s.plant.parameters["kappa[2,1]"] == 0.0
-    assert s.plant.inputs == ("u[1]", "u[2]") and s.plant.velocities == ("qd[1]", "qd[2]")
+    assert [sig.name for sig in s.plant.inputs] == ["u[1]", "u[2]"]
+    assert [sig.name for sig in s.plant.velocities] == ["qd[1]", "qd[2]"]
+    assert s.plant.builtin_model == "TwoLinkArm" and s.plant.interface is None
     assert s.reference.amplitude.tolist() == [1.0, -1.0]
     assert (s.controller.rbf_nodes, s.controller.rbf_span) == (20, (-12.5, 12.5))
 
@@ -114,6 +116,43 @@ BAD = [
         mutate("reference.joints.1.amplitude", None),
         "reference.joints[1].amplitude: expected number",
     ),
+    (
+        "signal not a name",
+        mutate("plant.inputs", ["u[1]", 5]),
+        'plant.inputs[1]: expected a variable name or {"name"',
+    ),
+    (
+        "signal scale type",
+        mutate("plant.positions", ["q[1]", {"name": "q[2]", "scale": "deg"}]),
+        'plant.positions[1].scale: expected number, got "deg"',
+    ),
+    (
+        "signal unknown key",
+        mutate("plant.positions", ["q[1]", {"name": "q[2]", "unit": "deg"}]),
+        "plant.positions[1].unit: unknown key",
+    ),
+    (
+        "cs needs sampled",
+        mutate("plant.interface", "co_simulation"),
+        'plant.interface: co_simulation needs simulation.mode "sampled"',
+    ),
+    (
+        "sampled needs period",
+        mutate("simulation.mode", "sampled"),
+        "simulation.period: required key is missing",
+    ),
+    (
+        "period only sampled",
+        mutate("simulation.period", 0.001),
+        "simulation.period: only for sampled mode",
+    ),
+    (
+        "estimator and velocities",
+        lambda d: mutate(
+            "plant.velocity_estimator", {"type": "filtered_derivative", "cutoff_hz": 100}
+        )(mutate("plant.velocities", ["qd[1]", "qd[2]"])(d)),
+        "plant.velocity_estimator: give either plant.velocities or an estimator",
+    ),
 ]
 
 
@@ -160,6 +199,46 @@ def test_fmu_path_is_relative_to_the_scenario(tmp_path):
     s = load_scenario(write(tmp_path / "sub", doc))
     assert s.plant.fmu == str((tmp_path / "sub" / "plant.fmu").resolve())
     assert s.plant.torques == ()  # only the built-in plant has known torque outputs
+
+
+def sampled(doc: dict, **simulation) -> dict:
+    doc["simulation"].update(mode="sampled", **simulation)
+    return doc
+
+
+def test_sampled_output_interval_must_be_a_multiple_of_the_period(tmp_path):
+    doc = sampled(paper_document(), period=0.003)
+    with pytest.raises(ScenarioError, match="must be a whole multiple of the period 0.003"):
+        load_scenario(write(tmp_path, doc))
+    s = load_scenario(write(tmp_path, sampled(paper_document(), period=0.0002, substeps=2)))
+    assert (s.simulation.mode, s.simulation.period, s.simulation.substeps) == ("sampled", 2e-4, 2)
+    assert isinstance(s.simulation.substeps, int)
+
+
+def test_vendor_mapping_with_scales_and_estimator(tmp_path):
+    (tmp_path / "arm.fmu").write_bytes(b"x")
+    doc = sampled(paper_document(), period=0.001)
+    doc["plant"] = {
+        "fmu": "arm.fmu",
+        "interface": "co_simulation",
+        "inputs": [{"name": "j1.tau", "scale": -1.0}, "j2.tau"],
+        "positions": [{"name": "j1.deg", "scale": 0.0174}, {"name": "j2.deg", "scale": 0.0174}],
+        "velocity_estimator": {"type": "backward_difference"},
+    }
+    s = load_scenario(write(tmp_path, doc))
+    assert s.plant.inputs[0].scale == -1.0 and s.plant.inputs[1].scale == 1.0
+    assert s.plant.positions[1].name == "j2.deg" and s.plant.velocities == ()
+    assert s.plant.velocity_estimator.kind == "backward_difference"
+    assert s.plant.builtin_model is None and s.plant.torques == ()
+
+
+def test_builtin_model_names(tmp_path):
+    doc = paper_document()
+    doc["plant"]["fmu"] = "builtin:ThreeLinkArm"
+    assert load_scenario(write(tmp_path, doc)).plant.builtin_model == "ThreeLinkArm"
+    doc["plant"]["fmu"] = "builtin:"
+    with pytest.raises(ScenarioError, match="plant.fmu: name the model"):
+        load_scenario(write(tmp_path, doc))
 
 
 def test_schema_is_valid_draft_2020_12():
