@@ -42,7 +42,10 @@ LIBS = ("-lm",)
 _ZIP_DATE = (1980, 1, 1, 0, 0, 0)
 
 
-def builtin_plant_fmu() -> Path:
+BUILTIN_MODELS = ("TwoLinkArm",)
+
+
+def builtin_plant_fmu(model="TwoLinkArm") -> Path:
     """Return the path of an up-to-date ``TwoLinkArm.fmu``, building it if needed.
 
     The FMU is cached as ``PLANT_DIR/build/TwoLinkArm-<hash12>.fmu``, where the
