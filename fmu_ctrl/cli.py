@@ -36,6 +36,10 @@ def build_parser() -> argparse.ArgumentParser:
     simulate.add_argument("--quiet", action="store_true", help="no progress bar, no summary")
     simulate.set_defaults(handler=run_simulate)
 
+    inspect = commands.add_parser("inspect", help="show an FMU's interface and a plant block")
+    inspect.add_argument("fmu", type=Path, help="FMU file")
+    inspect.set_defaults(handler=run_inspect)
+
     build = commands.add_parser("build-plant", help="build the built-in plant FMU")
     build.add_argument("-o", "--output", type=Path, required=True, help="FMU file to write")
     build.set_defaults(handler=run_build_plant)
@@ -73,8 +77,8 @@ def run_simulate(args: argparse.Namespace) -> int:
         print_run_summary(result, directory, written)
     if result.status != "ok":
         print(f"fmu-ctrl: {result.status}: {result.message}", file=sys.stderr)
-        print(f"fmu-ctrl: results up to t = {result.end_time:g} s are in {directory}",
-              file=sys.stderr)  # fmt: skip
+        where = f"results up to t = {result.end_time:g} s are in {directory}"
+        print(f"fmu-ctrl: {where}", file=sys.stderr)
     return {"ok": EXIT_OK, "interrupted": EXIT_INTERRUPTED}.get(result.status, EXIT_FAILED)
 
 
@@ -131,12 +135,33 @@ def print_run_summary(result: "SimulationResult", directory: Path, written: list
         print(f"final |e|   {fmt(m['final_abs_e'])} rad")
         print(f"max |e|     {fmt(m['max_abs_e_last_quarter'])} rad over the last quarter")
         print(f"max |u|     {fmt(m['max_abs_u'])}")
-        print(f"zeta        {z['final_zeta']:.4g} final, N(zeta) changed sign "
-              f"{z['N_sign_changes']} times")  # fmt: skip
-    stats = result.solver_stats
-    print(f"solver      {stats.get('nfev', 0)} rhs evaluations, {stats.get('steps', 0)} steps, "
-          f"{result.wall_time:.2f} s wall")  # fmt: skip
+        changes = z["N_sign_changes"]
+        print(f"zeta        {z['final_zeta']:.4g} final, N(zeta) changed sign {changes} times")
+    print(f"work        {work_line(result.solver_stats)}, {result.wall_time:.2f} s wall")
     print(f"results     {directory}/ ({len(written)} files)")
+
+
+def work_line(stats: dict[str, int]) -> str:
+    """Return the solver or control-loop counters as one phrase."""
+    labels = {
+        "nfev": "rhs evaluations",
+        "steps": "solver steps",
+        "control_steps": "control steps",
+        "plant_rhs_evaluations": "plant rhs evaluations",
+        "do_step_calls": "doStep calls",
+    }
+    return ", ".join(f"{stats[key]} {label}" for key, label in labels.items() if key in stats)
+
+
+def run_inspect(args: argparse.Namespace) -> int:
+    """Run ``fmu-ctrl inspect``."""
+    from fmu_ctrl.interface import interface_report
+    from fmu_ctrl.plant import read_interface
+
+    if not args.fmu.is_file():
+        raise InputError(f"{args.fmu}: no such FMU file")
+    print(interface_report(read_interface(args.fmu)))
+    return EXIT_OK
 
 
 def run_build_plant(args: argparse.Namespace) -> int:

@@ -1,11 +1,13 @@
 """The plant FMU: the only module that talks to fmpy.
 
-:class:`ModelExchangePlant` opens an FMI 2.0 model-exchange FMU, maps the
-scenario's variable names to value references once, and exposes the few
-calls a master needs on its hot path (set time, states and inputs; get
-outputs and derivatives) over buffers allocated once.  Every FMI call goes
-through fmpy; a failing call becomes a :class:`SimulationError` that quotes
-the FMU's own last log message.
+:class:`ModelExchangePlant` and :class:`CoSimulationPlant` open an FMI 2.0
+FMU, check it against the scenario's mapping before anything is
+instantiated (the preflight), map the variable names to value references
+once, and expose the few calls a master needs on its hot path over buffers
+allocated once.  Scale factors of the mapping are applied here, so the
+master sees radians and the controller's units.  Every FMI call goes through
+fmpy; a failing call becomes a :class:`SimulationError` that quotes the FMU's
+own last log message.
 """
 
 import difflib
@@ -24,19 +26,24 @@ from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import (
     FMU2Model,
+    FMU2Slave,
     fmi2CallbackAllocateMemoryTYPE,
     fmi2CallbackFreeMemoryTYPE,
     fmi2CallbackFunctions,
     fmi2CallbackLoggerTYPE,
+    fmi2LastSuccessfulTime,
     fmi2ValueReference,
 )
 from fmpy.model_description import ModelDescription, ScalarVariable
 
 from fmu_ctrl.exceptions import FmuError, SimulationError
-from fmu_ctrl.scenario import BUILTIN_PLANT, PlantConfig
+from fmu_ctrl.interface import FmuInterface, FmuVariable
+from fmu_ctrl.scenario import CO_SIMULATION, MODEL_EXCHANGE, PlantConfig, Signal
 
 Vector = np.ndarray
 LOG_LINES_KEPT = 20
+PLATFORM = "linux64"
+MEASURED_CAUSALITIES = ("output", "local")
 
 
 @dataclass(frozen=True)
@@ -61,10 +68,13 @@ def plant_fmu_path(config: PlantConfig) -> Path:
     -------
     Path
     """
-    if config.fmu == BUILTIN_PLANT:
-        from fmu_ctrl.build import builtin_plant_fmu
+    model = config.builtin_model
+    if model is not None:
+        from fmu_ctrl.build import BUILTIN_MODELS, builtin_plant_fmu
 
-        return builtin_plant_fmu()
+        if model not in BUILTIN_MODELS:
+            raise FmuError(f"no built-in model {model!r} (built-in: {', '.join(BUILTIN_MODELS)})")
+        return builtin_plant_fmu(model)
     return Path(config.fmu)
 
 
@@ -94,6 +104,66 @@ def model_description_of(path: Path) -> ModelDescription:
     except Exception as exc:  # fmpy raises bare Exception and lxml/zipfile errors
         first_line = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         raise FmuError(f"{path}: not a usable FMU: {first_line}") from None
+
+
+def read_interface(path: Path) -> FmuInterface:
+    """Return what an FMU offers: interfaces, variables, states, event indicators.
+
+    Parameters
+    ----------
+    path : Path
+        The FMU file.
+
+    Returns
+    -------
+    FmuInterface
+    """
+    d = model_description_of(path)
+    units = {t.name: t.unit for t in d.typeDefinitions}
+
+    def variable(v: ScalarVariable) -> FmuVariable:
+        unit = v.unit or (units.get(v.declaredType.name) if v.declaredType else None)
+        start, text = v.start or "", v.description or ""
+        return FmuVariable(v.name, v.causality, v.variability, v.type, unit or "", start, text)
+
+    return FmuInterface(
+        path=str(path),
+        fmi_version=d.fmiVersion,
+        model_name=d.modelName,
+        guid=d.guid,
+        generation_tool=d.generationTool or "",
+        model_exchange=d.modelExchange is not None,
+        co_simulation=d.coSimulation is not None,
+        variables=tuple(variable(v) for v in d.modelVariables),
+        # Each Derivatives entry is der(x); its `derivative` attribute points at the state x.
+        states=tuple(u.variable.derivative.name for u in d.derivatives if u.variable.derivative),
+        event_indicators=d.numberOfEventIndicators or 0,
+    )
+
+
+def chosen_interface(
+    description: ModelDescription, config: PlantConfig, mode: str, path: Path
+) -> str:
+    """Return the FMI interface to use: the requested one, else the mode's natural one.
+
+    Continuous mode integrates the FMU's states with the controller's, so it
+    needs model exchange; sampled mode takes model exchange when the FMU has it,
+    else co-simulation.
+    """
+    has = {MODEL_EXCHANGE: description.modelExchange, CO_SIMULATION: description.coSimulation}
+    offered = [name for name, element in has.items() if element is not None]
+    wanted = config.interface
+    if wanted is None:
+        wanted = (
+            MODEL_EXCHANGE if mode == "continuous" or MODEL_EXCHANGE in offered else CO_SIMULATION
+        )
+    if wanted not in offered:
+        raise FmuError(
+            f"{path}: has no {wanted} interface (offers: {', '.join(offered) or 'none'})"
+        )
+    if mode == "continuous" and wanted != MODEL_EXCHANGE:
+        raise FmuError(f"{path}: continuous mode needs the model_exchange interface")
+    return wanted
 
 
 def variable_by_name(
@@ -141,8 +211,8 @@ def variable_by_name(
     return variable
 
 
-class ModelExchangePlant:
-    """An FMI 2.0 model-exchange plant FMU, instantiated and initialised.
+class PlantFMU:
+    """What model-exchange and co-simulation plants share: preflight, mapping, clean-up.
 
     Use as a context manager, or call :meth:`close`; both terminate and free the
     instance and remove the extracted files, on error too.
@@ -153,7 +223,11 @@ class ModelExchangePlant:
         FMU, parameters and the variable mapping.
     joints : int
         Number of joints n the controller expects.
+    interface : str
+        ``"model_exchange"`` or ``"co_simulation"``.
     """
+
+    interface: str = ""
 
     def __init__(self, config: PlantConfig, joints: int) -> None:
         self.path = plant_fmu_path(config)
@@ -166,108 +240,115 @@ class ModelExchangePlant:
         )
         self.joints = joints
         self.log: list[str] = []
+        self._unzipdir: str | None = None
+        self._fmu: Any = None
+        self._c: Any = None
         self._refuse_unsupported()
         self._map_variables(config)
-        self._unzipdir: str | None = None
-        self._fmu: FMU2Model | None = None
         try:
-            self._instantiate(config)
+            self._extract()
+            self._instantiate_and_initialize(config)
         except BaseException:
             self.close()
             raise
 
-    # -- set-up ---------------------------------------------------------------
+    # -- preflight ------------------------------------------------------------------
+
+    @property
+    def model_identifier(self) -> str:
+        """The model identifier of the chosen interface (the shared library's name)."""
+        element = (
+            self.description.modelExchange
+            if self.interface == MODEL_EXCHANGE
+            else self.description.coSimulation
+        )
+        return element.modelIdentifier
 
     def _refuse_unsupported(self) -> None:
-        """Refuse FMUs this master cannot integrate as one continuous ODE."""
+        """Refuse FMUs this master cannot drive."""
         if self.description.fmiVersion != "2.0":
             raise FmuError(f"{self.path}: FMI {self.description.fmiVersion}, need FMI 2.0")
-        if self.description.modelExchange is None:
-            raise FmuError(f"{self.path}: no model-exchange interface")
-        if self.description.numberOfEventIndicators:
+        if self.interface == MODEL_EXCHANGE and self.description.numberOfEventIndicators:
             raise FmuError(
                 f"{self.path}: has {self.description.numberOfEventIndicators} event indicators; "
-                "continuous mode cannot handle state events"
+                "this master cannot handle state events (use its co_simulation interface)"
             )
 
     def _map_variables(self, config: PlantConfig) -> None:
-        """Resolve every mapped name to a value reference, once."""
+        """Resolve every mapped name to a value reference and a scale, once."""
         n = self.joints
-        for role, names in (("input", config.inputs), ("position output", config.positions)):
-            if len(names) != n:
-                raise FmuError(f"{self.path}: {len(names)} names for the {role}s, {n} joints")
-
-        def refs(names: Sequence[str], causalities: tuple[str, ...], role: str) -> Any:
-            found = [
-                variable_by_name(self.description, nm, causalities, role, self.path) for nm in names
-            ]
-            return (fmi2ValueReference * len(found))(*(v.valueReference for v in found))
-
-        measured = ("output", "local")
-        self._vr_u = refs(config.inputs, ("input",), "input")
-        self._vr_y = refs(
-            tuple(config.positions) + tuple(config.velocities) + tuple(config.torques),
-            measured,
-            "measured output",
-        )
+        for role, signals in (("inputs", config.inputs), ("positions", config.positions)):
+            if len(signals) != n:
+                raise FmuError(
+                    f"{self.path}: {len(signals)} {role} mapped, the controller has {n} joints"
+                )
+        if config.velocities and len(config.velocities) != n:
+            count = len(config.velocities)
+            raise FmuError(f"{self.path}: {count} velocities mapped, the controller has {n} joints")
+        measured = (*config.positions, *config.velocities, *config.torques)
+        self.measured_names = tuple(s.name for s in measured)
+        self.has_velocities = bool(config.velocities)
         self.has_torques = bool(config.torques)
-        self._vr_par = refs(tuple(config.parameters), ("parameter",), "parameter")
+        self._vr_u = self._value_references(config.inputs, ("input",), "input")
+        self._vr_y = self._value_references(measured, MEASURED_CAUSALITIES, "measured output")
+        parameters = tuple(Signal(name) for name in config.parameters)
+        self._vr_par = self._value_references(parameters, ("parameter",), "parameter")
         self._par = np.array(list(config.parameters.values()), dtype=float)
-        self.state_count = self.description.numberOfContinuousStates
+        self._u_scale = np.array([s.scale for s in config.inputs])
+        self._y_scale = np.array([s.scale for s in measured])
         self._u = np.zeros(n)
-        self._y = np.zeros(len(self._vr_y))
-        self._x = np.zeros(self.state_count)
-        self._dx = np.zeros(self.state_count)
+        self._y_raw = np.zeros(len(measured))
+        self._y = np.zeros(len(measured))
         self._p_u = self._u.ctypes.data_as(POINTER(c_double))
-        self._p_y = self._y.ctypes.data_as(POINTER(c_double))
-        self._p_x = self._x.ctypes.data_as(POINTER(c_double))
-        self._p_dx = self._dx.ctypes.data_as(POINTER(c_double))
+        self._p_y = self._y_raw.ctypes.data_as(POINTER(c_double))
 
-    def _instantiate(self, config: PlantConfig) -> None:
-        """Extract, instantiate, set parameters, initialise, enter continuous-time mode."""
+    def _value_references(
+        self, signals: Sequence[Signal], causalities: tuple[str, ...], role: str
+    ) -> Any:
+        """Return a ctypes array of the signals' value references, checking each."""
+        found = [
+            variable_by_name(self.description, s.name, causalities, role, self.path)
+            for s in signals
+        ]
+        return (fmi2ValueReference * len(found))(*(v.valueReference for v in found))
+
+    def _extract(self) -> None:
+        """Unpack the FMU and check it has a binary for this platform."""
         self._unzipdir = tempfile.mkdtemp(prefix="fmu-ctrl-")
         extract(str(self.path), unzipdir=self._unzipdir)
+        binaries = Path(self._unzipdir, "binaries")
+        library = binaries / PLATFORM / f"{self.model_identifier}.so"
+        if not library.is_file():
+            present = sorted(p.name for p in binaries.iterdir()) if binaries.is_dir() else []
+            raise FmuError(
+                f"{self.path}: no binary for {PLATFORM} (binaries/{PLATFORM}/"
+                f"{self.model_identifier}.so; has: {', '.join(present) or 'none'})"
+            )
+
+    # -- set-up -----------------------------------------------------------------------
+
+    def _instantiate_and_initialize(self, config: PlantConfig) -> None:
+        """Instantiate, set parameters, initialise (both interfaces alike)."""
         self._callbacks = self._make_callbacks()
-        fmu = FMU2Model(
+        kind = FMU2Model if self.interface == MODEL_EXCHANGE else FMU2Slave
+        fmu = kind(
             guid=self.description.guid,
             unzipDirectory=self._unzipdir,
-            modelIdentifier=self.description.modelExchange.modelIdentifier,
+            modelIdentifier=self.model_identifier,
             instanceName="plant",
         )
         self._fmu = fmu
-        self._c = None
         self._call("fmi2Instantiate", lambda: fmu.instantiate(callbacks=self._callbacks))
         self._c = fmu.component
         if len(self._par):
+            pointer = self._par.ctypes.data_as(POINTER(c_double))
             self._call(
                 "fmi2SetReal",
-                lambda: fmu.fmi2SetReal(self._c, self._vr_par, len(self._par), self._par_ptr()),
+                lambda: fmu.fmi2SetReal(self._c, self._vr_par, len(self._par), pointer),
             )
         self._call("fmi2SetupExperiment", lambda: fmu.setupExperiment(startTime=0.0))
         self._call("fmi2EnterInitializationMode", fmu.enterInitializationMode)
         self._call("fmi2ExitInitializationMode", fmu.exitInitializationMode)
-        self._settle_initial_event()
-        self._call("fmi2EnterContinuousTimeMode", fmu.enterContinuousTimeMode)
-
-    def _par_ptr(self) -> Any:
-        return self._par.ctypes.data_as(POINTER(c_double))
-
-    def _settle_initial_event(self) -> None:
-        """Run the initial event iteration; refuse time events this mode cannot honour."""
-        assert self._fmu is not None
-        while True:
-            needed, terminate, _, _, time_event, next_time = self._call(
-                "fmi2NewDiscreteStates", self._fmu.newDiscreteStates
-            )
-            if terminate:
-                raise SimulationError(f"{self.path}: the FMU asked to terminate at initialisation")
-            if not needed:
-                break
-        if time_event:
-            raise FmuError(
-                f"{self.path}: schedules a time event at t = {next_time:g}; "
-                "continuous mode cannot handle time events"
-            )
 
     def _make_callbacks(self) -> fmi2CallbackFunctions:
         """Callbacks whose logger keeps the FMU's last messages for error reports."""
@@ -299,79 +380,31 @@ class ModelExchangePlant:
         last = f" (FMU says: {self.log[-1]})" if self.log else ""
         return SimulationError(f"{self.path.name}: {function} failed: {what}{last}")
 
-    # -- the hot path -----------------------------------------------------------
+    # -- shared hot-path calls ------------------------------------------------------------
 
-    def states(self) -> Vector:
-        """Return a copy of the FMU's continuous states."""
-        assert self._fmu is not None
-        self._call(
-            "fmi2GetContinuousStates",
-            lambda: self._fmu.fmi2GetContinuousStates(self._c, self._p_x, self.state_count),
-        )
-        return self._x.copy()
-
-    def evaluate_outputs(self, t: float, x: Vector) -> Vector:
-        """Set time and states, return the measured outputs [q, q_dot, (tau)].
-
-        Parameters
-        ----------
-        t : float
-            Time.
-        x : ndarray, shape (state_count,)
-            Continuous states.
-
-        Returns
-        -------
-        ndarray
-            View of an internal buffer: positions, velocities, then torques if mapped.
-        """
-        fmu, c = self._fmu, self._c
+    def set_inputs(self, u: Vector) -> None:
+        """Apply the command u (scaled) to the mapped inputs."""
+        np.multiply(u, self._u_scale, out=self._u)
         try:
-            fmu.fmi2SetTime(c, t)
-            self._x[:] = x
-            fmu.fmi2SetContinuousStates(c, self._p_x, self.state_count)
-            fmu.fmi2GetReal(c, self._vr_y, len(self._y), self._p_y)
+            self._fmu.fmi2SetReal(self._c, self._vr_u, self.joints, self._p_u)
         except FMICallException as exc:
-            raise self._failure("evaluating outputs", str(exc)) from None
-        return self._y
+            raise self._failure("setting inputs", str(exc)) from None
 
     def read_outputs(self) -> Vector:
-        """Return the measured outputs again, after a new command was applied.
+        """Return the measured outputs, scaled: positions, velocities if mapped, torques if mapped.
 
         Returns
         -------
         ndarray
-            View of the same buffer :meth:`evaluate_outputs` returns.
+            View of an internal buffer, overwritten by the next call.
         """
         try:
             self._fmu.fmi2GetReal(self._c, self._vr_y, len(self._y), self._p_y)
         except FMICallException as exc:
             raise self._failure("reading outputs", str(exc)) from None
-        return self._y
+        return np.multiply(self._y_raw, self._y_scale, out=self._y)
 
-    def derivatives(self, u: Vector) -> Vector:
-        """Apply the command u and return the state derivatives at the current point.
-
-        Parameters
-        ----------
-        u : ndarray, shape (n,)
-            Command for the mapped inputs.
-
-        Returns
-        -------
-        ndarray, shape (state_count,)
-            View of an internal buffer.
-        """
-        fmu, c = self._fmu, self._c
-        try:
-            self._u[:] = u
-            fmu.fmi2SetReal(c, self._vr_u, self.joints, self._p_u)
-            fmu.fmi2GetDerivatives(c, self._p_dx, self.state_count)
-        except FMICallException as exc:
-            raise self._failure("evaluating derivatives", str(exc)) from None
-        return self._dx
-
-    # -- tear-down ---------------------------------------------------------------
+    # -- tear-down ------------------------------------------------------------------------
 
     def close(self) -> None:
         """Terminate and free the instance and delete the extracted files (idempotent)."""
@@ -393,7 +426,7 @@ class ModelExchangePlant:
             shutil.rmtree(self._unzipdir, ignore_errors=True)
             self._unzipdir = None
 
-    def __enter__(self) -> "ModelExchangePlant":
+    def __enter__(self) -> "PlantFMU":
         return self
 
     def __exit__(
@@ -403,3 +436,182 @@ class ModelExchangePlant:
         tb: TracebackType | None,
     ) -> None:
         self.close()
+
+
+class ModelExchangePlant(PlantFMU):
+    """An FMI 2.0 model-exchange plant, initialised and in continuous-time mode."""
+
+    interface = MODEL_EXCHANGE
+
+    def _instantiate_and_initialize(self, config: PlantConfig) -> None:
+        super()._instantiate_and_initialize(config)
+        self._settle_initial_event()
+        self._call("fmi2EnterContinuousTimeMode", self._fmu.enterContinuousTimeMode)
+        self.state_count = self.description.numberOfContinuousStates
+        self._x = np.zeros(self.state_count)
+        self._dx = np.zeros(self.state_count)
+        self._p_x = self._x.ctypes.data_as(POINTER(c_double))
+        self._p_dx = self._dx.ctypes.data_as(POINTER(c_double))
+
+    def _settle_initial_event(self) -> None:
+        """Run the initial event iteration; refuse time events this master cannot honour."""
+        while True:
+            needed, terminate, _, _, time_event, next_time = self._call(
+                "fmi2NewDiscreteStates", self._fmu.newDiscreteStates
+            )
+            if terminate:
+                raise SimulationError(f"{self.path}: the FMU asked to terminate at initialisation")
+            if not needed:
+                break
+        if time_event:
+            raise FmuError(
+                f"{self.path}: schedules a time event at t = {next_time:g}; "
+                "this master cannot handle time events"
+            )
+
+    def states(self) -> Vector:
+        """Return a copy of the FMU's continuous states."""
+        self._call(
+            "fmi2GetContinuousStates",
+            lambda: self._fmu.fmi2GetContinuousStates(self._c, self._p_x, self.state_count),
+        )
+        return self._x.copy()
+
+    def evaluate_outputs(self, t: float, x: Vector) -> Vector:
+        """Set time and states, return the measured outputs (see :meth:`read_outputs`).
+
+        Parameters
+        ----------
+        t : float
+            Time.
+        x : ndarray, shape (state_count,)
+            Continuous states.
+
+        Returns
+        -------
+        ndarray
+            View of an internal buffer.
+        """
+        fmu, c = self._fmu, self._c
+        try:
+            fmu.fmi2SetTime(c, t)
+            self._x[:] = x
+            fmu.fmi2SetContinuousStates(c, self._p_x, self.state_count)
+            fmu.fmi2GetReal(c, self._vr_y, len(self._y), self._p_y)
+        except FMICallException as exc:
+            raise self._failure("evaluating outputs", str(exc)) from None
+        return np.multiply(self._y_raw, self._y_scale, out=self._y)
+
+    def set_time_and_states(self, t: float, x: Vector) -> None:
+        """Set time and continuous states only (sampled mode, inputs held)."""
+        fmu, c = self._fmu, self._c
+        try:
+            fmu.fmi2SetTime(c, t)
+            self._x[:] = x
+            fmu.fmi2SetContinuousStates(c, self._p_x, self.state_count)
+        except FMICallException as exc:
+            raise self._failure("setting states", str(exc)) from None
+
+    def state_derivatives(self) -> Vector:
+        """Return the state derivatives at the current point with the inputs as they are.
+
+        Returns
+        -------
+        ndarray, shape (state_count,)
+            View of an internal buffer.
+        """
+        try:
+            self._fmu.fmi2GetDerivatives(self._c, self._p_dx, self.state_count)
+        except FMICallException as exc:
+            raise self._failure("evaluating derivatives", str(exc)) from None
+        return self._dx
+
+    def derivatives(self, u: Vector) -> Vector:
+        """Apply the command u and return the state derivatives at the current point.
+
+        Parameters
+        ----------
+        u : ndarray, shape (n,)
+            Command for the mapped inputs.
+
+        Returns
+        -------
+        ndarray, shape (state_count,)
+            View of an internal buffer.
+        """
+        fmu, c = self._fmu, self._c
+        np.multiply(u, self._u_scale, out=self._u)
+        try:
+            fmu.fmi2SetReal(c, self._vr_u, self.joints, self._p_u)
+            fmu.fmi2GetDerivatives(c, self._p_dx, self.state_count)
+        except FMICallException as exc:
+            raise self._failure("evaluating derivatives", str(exc)) from None
+        return self._dx
+
+    def completed_integrator_step(self, t: float, x: Vector) -> None:
+        """Tell the FMU an integrator step ended at (t, x), as FMI requires.
+
+        Raises
+        ------
+        SimulationError
+            If the FMU asks for an event or to terminate, which this master cannot honour.
+        """
+        self.evaluate_outputs(t, x)
+        enter_event, terminate = self._call(
+            "fmi2CompletedIntegratorStep", self._fmu.completedIntegratorStep
+        )
+        if terminate:
+            raise SimulationError(f"{self.path.name}: the FMU asked to terminate at t = {t:g}")
+        if enter_event:
+            raise SimulationError(f"{self.path.name}: the FMU asked for an event at t = {t:g}")
+
+
+class CoSimulationPlant(PlantFMU):
+    """An FMI 2.0 co-simulation plant, initialised and ready for doStep."""
+
+    interface = CO_SIMULATION
+
+    def do_step(self, t: float, h: float) -> None:
+        """Advance the FMU from t to t + h with one fmi2DoStep.
+
+        Raises
+        ------
+        SimulationError
+            If the step fails or is discarded; a discarded step is not retried
+            (FMI 2.0 lets a slave continue only after rolling its state back),
+            and the message gives the FMU's last successful time.
+        """
+        try:
+            self._fmu.fmi2DoStep(self._c, t, h, 1)
+        except FMICallException as exc:
+            raise self._failure(
+                f"fmi2DoStep at t = {t:.6g}", str(exc) + self._last_successful()
+            ) from None
+
+    def _last_successful(self) -> str:
+        """Return ``"; last successful time T"`` when the FMU can say, else ``""``."""
+        try:
+            value = self._fmu.getRealStatus(fmi2LastSuccessfulTime)
+        except Exception:  # the status query is optional in FMI 2.0
+            return ""
+        return f"; last successful time {value:.6g}"
+
+
+def open_plant(config: PlantConfig, joints: int, mode: str) -> PlantFMU:
+    """Open the plant FMU with the interface the scenario and mode call for.
+
+    Parameters
+    ----------
+    config : PlantConfig
+    joints : int
+    mode : str
+        ``"continuous"`` or ``"sampled"``.
+
+    Returns
+    -------
+    ModelExchangePlant or CoSimulationPlant
+    """
+    path = plant_fmu_path(config)
+    interface = chosen_interface(model_description_of(path), config, mode, path)
+    kind = ModelExchangePlant if interface == MODEL_EXCHANGE else CoSimulationPlant
+    return kind(config, joints)
