@@ -180,7 +180,7 @@ def variable_by_name(
     causalities : iterable of str
         Causalities the role allows.
     role : str
-        What the scenario uses it for (``"input"``, ``"position output"``...).
+        The scenario field that names it (``"plant.inputs[0]"``...), for messages.
     path : Path
         FMU file, for messages.
 
@@ -200,12 +200,12 @@ def variable_by_name(
         fitting = [n for n, v in variables.items() if v.causality in allowed]
         close = difflib.get_close_matches(name, fitting, n=4, cutoff=0.4)
         hint = f"; close: {', '.join(close)}" if close else ""
-        raise FmuError(f"{path}: no variable {name!r} for the {role}{hint}")
+        raise FmuError(f"{path}: {role}: no variable {name!r}{hint}")
     if variable.type != "Real":
-        raise FmuError(f"{path}: {name!r} ({role}) is {variable.type}, not Real")
+        raise FmuError(f"{path}: {role}: {name!r} is {variable.type}, not Real")
     if variable.causality not in allowed:
         raise FmuError(
-            f"{path}: {name!r} ({role}) has causality {variable.causality}, "
+            f"{path}: {role}: {name!r} has causality {variable.causality}, "
             f"needs {' or '.join(allowed)}"
         )
     return variable
@@ -289,10 +289,15 @@ class PlantFMU:
         self.measured_names = tuple(s.name for s in measured)
         self.has_velocities = bool(config.velocities)
         self.has_torques = bool(config.torques)
-        self._vr_u = self._value_references(config.inputs, ("input",), "input")
-        self._vr_y = self._value_references(measured, MEASURED_CAUSALITIES, "measured output")
+        self._vr_u = self._value_references(config.inputs, ("input",), "plant.inputs")
+        fields = [
+            f"plant.{key}[{i}]"
+            for key in ("positions", "velocities", "torques")
+            for i in range(len(getattr(config, key)))
+        ]
+        self._vr_y = self._value_references(measured, MEASURED_CAUSALITIES, fields)
         parameters = tuple(Signal(name) for name in config.parameters)
-        self._vr_par = self._value_references(parameters, ("parameter",), "parameter")
+        self._vr_par = self._value_references(parameters, ("parameter",), "plant.parameters")
         self._par = np.array(list(config.parameters.values()), dtype=float)
         self._u_scale = np.array([s.scale for s in config.inputs])
         self._y_scale = np.array([s.scale for s in measured])
@@ -303,12 +308,21 @@ class PlantFMU:
         self._p_y = self._y_raw.ctypes.data_as(POINTER(c_double))
 
     def _value_references(
-        self, signals: Sequence[Signal], causalities: tuple[str, ...], role: str
+        self, signals: Sequence[Signal], causalities: tuple[str, ...], field: str | list[str]
     ) -> Any:
-        """Return a ctypes array of the signals' value references, checking each."""
+        """Return a ctypes array of the signals' value references, checking each.
+
+        `field` is the scenario field the signals come from (``"plant.inputs"``),
+        or one field per signal, so a preflight error names it.
+        """
+        fields = (
+            field if isinstance(field, list) else [f"{field}[{i}]" for i in range(len(signals))]
+        )
+        if field == "plant.parameters":
+            fields = [f"plant.parameters.{s.name}" for s in signals]
         found = [
-            variable_by_name(self.description, s.name, causalities, role, self.path)
-            for s in signals
+            variable_by_name(self.description, s.name, causalities, where, self.path)
+            for s, where in zip(signals, fields, strict=True)
         ]
         return (fmi2ValueReference * len(found))(*(v.valueReference for v in found))
 
