@@ -89,3 +89,36 @@ def nussbaum_diagnostics(data: np.ndarray) -> dict[str, Any]:
         "N_sign_changes": count_sign_changes(n),
         "N_sign_change_times": [round(float(data["time"][k]), 12) for k in flips],
     }
+
+
+def time_fraction(t: np.ndarray, inside: np.ndarray) -> float:
+    """Return the fraction of [t0, t_end] during which `inside` holds (trapezoid rule)."""
+    span = float(t[-1] - t[0])
+    return float(trapezoid(inside.astype(float), t)) / span if span > 0.0 else float(inside[0])
+
+
+def gain_window_fractions(
+    data: np.ndarray, k_min: float | None, k_max: float | None
+) -> dict[str, Any]:
+    """Return how long the effective gain K(t) spent outside its window [K_min, K_max].
+
+    Parameters
+    ----------
+    data : numpy structured array
+        Results with ``time`` and ``K_eff`` columns.
+    k_min, k_max : float or None
+        Bounds from the design review; None when there is no bound.
+
+    Returns
+    -------
+    dict
+        ``K_min``, ``fraction_below_K_min``, ``K_max``, ``fraction_above_K_max``
+        (fractions of the run's time; None where the bound is None).
+    """
+    t, k = data["time"], data["K_eff"]
+    return {
+        "K_min": k_min,
+        "fraction_below_K_min": time_fraction(t, k < k_min) if k_min is not None else None,
+        "K_max": k_max,
+        "fraction_above_K_max": time_fraction(t, k > k_max) if k_max is not None else None,
+    }

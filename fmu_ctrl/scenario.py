@@ -114,6 +114,7 @@ class Scenario:
     controller: ControllerConfig
     simulation: SimulationConfig
     output: OutputConfig
+    inertia_range: tuple[float, float] | None = None  # design.inertia_range, for check-gains
 
     @property
     def joints(self) -> int:
@@ -293,6 +294,11 @@ def check_cross_fields(document: dict[str, Any], source: str) -> None:
         raise ScenarioError(
             source, "simulation.output_interval", "is longer than simulation.stop_time"
         )
+    inertia = document.get("design", {}).get("inertia_range")
+    if inertia is not None and not inertia[0] <= inertia[1]:
+        raise ScenarioError(
+            source, "design.inertia_range", "must be [m_min, m_max], m_min <= m_max"
+        )
     fmu = plant["fmu"]
     if fmu != BUILTIN_PLANT and not resolve_relative(Path(source), fmu).is_file():
         raise ScenarioError(source, "plant.fmu", f"no such FMU file: {fmu}")
@@ -322,7 +328,14 @@ def scenario_from_document(document: dict[str, Any], path: Path, source: str) ->
             summary=output.get("summary", True),
             figures=output.get("figures", True),
         ),
+        inertia_range=design_inertia_range(document),
     )
+
+
+def design_inertia_range(document: dict[str, Any]) -> tuple[float, float] | None:
+    """Return ``design.inertia_range`` as a pair of floats, None when absent."""
+    inertia = document.get("design", {}).get("inertia_range")
+    return (float(inertia[0]), float(inertia[1])) if inertia is not None else None
 
 
 def content_hash(document: dict[str, Any]) -> str:
