@@ -14,8 +14,9 @@ from typing import Any
 import matplotlib.pyplot as plt
 import numpy as np
 
+from fmu_ctrl.design import scenario_gain_bounds
 from fmu_ctrl.master import SimulationResult
-from fmu_ctrl.metrics import nussbaum_diagnostics, tracking_metrics
+from fmu_ctrl.metrics import gain_window_fractions, nussbaum_diagnostics, tracking_metrics
 from fmu_ctrl.plots import paper_figures
 from fmu_ctrl.scenario import Scenario
 
@@ -79,6 +80,10 @@ def summary_document(result: SimulationResult, scenario: Scenario) -> dict[str, 
     data = result.data
     metrics = tracking_metrics(data) if len(data) > 1 else {}
     nussbaum = nussbaum_diagnostics(data) if len(data) else {}
+    bounds = scenario_gain_bounds(scenario)
+    window = gain_window_fractions(data, bounds.k_min, bounds.k_max) if len(data) else {}
+    if bounds.note:
+        window["note"] = bounds.note
     return {
         "status": result.status,
         "message": result.message,
@@ -105,6 +110,7 @@ def summary_document(result: SimulationResult, scenario: Scenario) -> dict[str, 
         "solver_stats": result.solver_stats,
         "metrics": metrics,
         "nussbaum": nussbaum,
+        "gain_window": window,
         "timing": {"wall_time_s": round(result.wall_time, 4)},
     }
 
