@@ -36,6 +36,22 @@ def build_parser() -> argparse.ArgumentParser:
     simulate.add_argument("--quiet", action="store_true", help="no progress bar, no summary")
     simulate.set_defaults(handler=run_simulate)
 
+    check = commands.add_parser(
+        "check-gains", help="design review of the gains (Hurwitz, gain window, sampled loop)"
+    )
+    check.add_argument("scenario", type=Path, nargs="?", help="scenario JSON file (optional)")
+    for flag, meaning in CHECK_GAINS_NUMBERS.items():
+        check.add_argument(flag, metavar=flag.strip("-").upper().replace("-", "_"), help=meaning)
+    check.add_argument(
+        "--inertia",
+        nargs=2,
+        metavar=("MMIN", "MMAX"),
+        help="inertia range [kg m^2] (default: the scenario's or built-in arm's)",
+    )
+    check.add_argument("--report", type=Path, help="write a Markdown review (PNGs beside it)")
+    check.add_argument("--json", action="store_true", help="print the review as JSON")
+    check.set_defaults(handler=run_check_gains)
+
     build = commands.add_parser("build-plant", help="build the built-in plant FMU")
     build.add_argument("-o", "--output", type=Path, required=True, help="FMU file to write")
     build.set_defaults(handler=run_build_plant)
@@ -51,6 +67,54 @@ def positive_float(text: str) -> float:
     if not (value > 0 and value != float("inf")):
         raise argparse.ArgumentTypeError(f"must be a finite number > 0: {text!r}")
     return value
+
+
+CHECK_GAINS_NUMBERS = {
+    "--gamma": "linking parameter gamma (overrides the scenario's)",
+    "--k-delta": "constant gain k_Delta (overrides the scenario's)",
+    "--kp": "unlinked proportional gain (with --ki and --kd)",
+    "--ki": "unlinked integral gain",
+    "--kd": "unlinked derivative gain (> 0)",
+    "--period": "controller period h [s]: review the sampled loop",
+}
+
+
+def command_line_number(flag: str, text: str | None) -> float | None:
+    """Parse an optional command-line number; a bad one is an InputError (exit status 2)."""
+    if text is None:
+        return None
+    try:
+        return float(text)
+    except ValueError:
+        raise InputError(f"{flag}: not a number: {text!r}") from None
+
+
+def run_check_gains(args: argparse.Namespace) -> int:
+    """Run ``fmu-ctrl check-gains``: exit 0 when every check passes, 1 when one fails."""
+    from fmu_ctrl.design import design_request
+    from fmu_ctrl.review import json_text, text_review, write_report
+    from fmu_ctrl.stability import review_gains
+
+    n = {flag: command_line_number(flag, getattr(args, flag[2:].replace("-", "_")))
+         for flag in CHECK_GAINS_NUMBERS}  # fmt: skip
+    unlinked = (n["--kp"], n["--ki"], n["--kd"])
+    if any(v is not None for v in unlinked) and not all(v is not None for v in unlinked):
+        raise InputError("--kp, --ki and --kd go together")
+    inertia = None
+    if args.inertia is not None:
+        inertia = tuple(command_line_number("--inertia", v) for v in args.inertia)
+    request = design_request(
+        args.scenario, gamma=n["--gamma"], k_delta=n["--k-delta"],
+        unlinked=unlinked if unlinked[0] is not None else None,
+        inertia=inertia, period=n["--period"],
+    )  # fmt: skip
+    review = review_gains(request.gains, request.inertia_range, request.period)
+    print(json_text(request, review) if args.json else text_review(request, review), end="")
+    if args.report is not None:
+        written = write_report(request, review, args.report)
+        if not args.json:
+            print(f"report          {', '.join(str(p) for p in written)}")
+    return EXIT_OK if review.passed else EXIT_FAILED
 
 
 def run_simulate(args: argparse.Namespace) -> int:

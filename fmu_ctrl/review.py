@@ -1,0 +1,340 @@
+"""Rendering a design review: the text the terminal shows, Markdown, JSON.
+
+Pure formatting of a :class:`~fmu_ctrl.design.DesignRequest` and its
+:class:`~fmu_ctrl.stability.GainReview`.  Nothing here depends on the clock or
+the machine, so two reviews of one design are byte-identical.
+"""
+
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+from fmu_ctrl.design import DesignRequest
+from fmu_ctrl.stability import GainReview, GainWindow
+
+CHECK_LABELS = {
+    "error_polynomial_hurwitz": "error polynomial k_d s^2 + k_p s + k_i is Hurwitz",
+    "closed_loop_stabilisable": "some effective gain K makes the linearised loop Hurwitz",
+    "sampled_stable_gains_form_an_interval": "the sampled loop's stable gains form one interval",
+    "gain_window_not_empty": "the window [K_min, K_max(h)] is not empty",
+}
+
+
+def number(value: float | None) -> str:
+    """Return a number with 6 significant digits; ``inf`` and ``-`` for none."""
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return "-"
+    if math.isinf(value):
+        return "inf"
+    return f"{value:.6g}"
+
+
+def root_text(root: complex) -> str:
+    """Return a root as ``-0.5`` or ``-0.5 +/- 0.866j`` style text (one of a pair)."""
+    if root.imag == 0.0:
+        return number(root.real)
+    sign = "+" if root.imag > 0 else "-"
+    return f"{number(root.real)} {sign} {number(abs(root.imag))}j"
+
+
+def polynomial_text(coefficients: tuple[float, ...], variable: str = "s") -> str:
+    """Return ``0.1 s^2 + 0.1 s + 0.025`` from coefficients, highest power first."""
+    degree = len(coefficients) - 1
+    terms = []
+    for k, c in enumerate(coefficients):
+        power = degree - k
+        monomial = "" if power == 0 else (variable if power == 1 else f"{variable}^{power}")
+        terms.append(f"{number(c)} {monomial}".strip())
+    return " + ".join(terms).replace("+ -", "- ")
+
+
+def gains_lines(request: DesignRequest) -> list[str]:
+    """Return the lines describing the gains and whether they are linked."""
+    g = request.gains
+    lines = [f"k_p = {number(g.k_p)}, k_i = {number(g.k_i)}, k_d = {number(g.k_d)}"]
+    if g.gamma is not None:
+        lines.append(
+            f"linked: gamma = {number(g.gamma)}, k_Delta = {number(g.k_d)} "
+            "(k_p = 2 gamma k_Delta, k_i = gamma^2 k_Delta, k_d = k_Delta)"
+        )
+    elif g.linked:
+        lines.append(f"given separately, but linked: k_p^2 = 4 k_i k_d, gamma = {number(g.a1 / 2)}")
+    else:
+        lines.append(
+            "NOTE: given separately, these gains break the paper's linking "
+            "(k_p^2 != 4 k_i k_d); the reviewed Psi is e' + (k_p/k_d) e + (k_i/k_d) int(e), "
+            "which fmu-ctrl simulate cannot run"
+        )
+    return lines
+
+
+def closed_loop_lines(review: GainReview) -> list[str]:
+    """Return the lines of the continuous closed-loop section (item 2)."""
+    m_low, m_high = review.inertia_range
+    g = review.gains
+    named = " (2 gamma, gamma^2)" if g.gamma is not None else " (k_p/k_d, k_i/k_d)"
+    return [
+        f"closed loop per joint: m s^3 + K s^2 + {number(g.a1)} K s + {number(g.a0)} K".replace(
+            "+ -", "- "
+        )
+        + f"{named}, m in [{number(m_low)}, {number(m_high)}]",
+        f"K_min = {number(review.continuous.k_min)} (python-control, at m+); "
+        f"Routh m+ a0/a1 = {number(review.k_min_routh)}",
+    ]
+
+
+def sampled_lines(review: GainReview) -> list[str]:
+    """Return the lines of the sampled-loop section (item 3)."""
+    if review.sampled is None:
+        return ["sampled loop: not reviewed (continuous controller; --period H reviews it)"]
+    s: GainWindow = review.sampled
+    k_lo, k_hi = review.window
+    verdict = "EMPTY" if review.window_empty else "not empty"
+    return [
+        f"sampled loop, h = {number(review.period)} s (ZOH plant, forward-Euler integral, "
+        "measured velocity):",
+        f"K_low(h) = {number(s.k_min)} at m+, K_max(h) = {number(s.k_max)} at m-"
+        + ("" if s.is_interval else " (stable gains NOT one interval)"),
+        f"window [max(K_min, K_low(h)), K_max(h)] = [{number(k_lo)}, {number(k_hi)}]: {verdict}",
+    ]
+
+
+def numbered(item: int, lines: list[str]) -> list[str]:
+    """Return lines as item `item` of a numbered list, continuation lines indented."""
+    return [f"{f'{item}.' if k == 0 else '  '} {line}" for k, line in enumerate(lines)]
+
+
+def step_line(review: GainReview) -> str:
+    """Return the step-response line (item 4)."""
+    if review.step is None:
+        return "error filter step response: none (the error polynomial is not Hurwitz)"
+    st = review.step
+    return (
+        f"error filter k_i/(k_d s^2 + k_p s + k_i) step: rise time {number(st.rise_time)} s, "
+        f"settling time {number(st.settling_time)} s (2 %), overshoot {number(st.overshoot)} %"
+    )
+
+
+def text_review(request: DesignRequest, review: GainReview) -> str:
+    """Return the review as the terminal shows it.
+
+    Parameters
+    ----------
+    request : DesignRequest
+    review : GainReview
+
+    Returns
+    -------
+    str
+        Ends with a newline.
+    """
+    p = review.polynomial
+    m_low, m_high = review.inertia_range
+    lines = [
+        f"design review   {request.name} (sha256 {request.content_hash[:16]})",
+        f"gains           {gains_lines(request)[0]} [{request.sources['gains']}]",
+        *(f"                {line}" for line in gains_lines(request)[1:]),
+        f"inertia         m- = {number(m_low)}, m+ = {number(m_high)} kg m^2 "
+        f"[{request.sources['inertia']}]",
+        f"period          {period_text(review.period)} [{request.sources['period']}]",
+        "",
+        f"1. error polynomial {polynomial_text(p.coefficients)}",
+        "   root                 damping    natural frequency [rad/s]",
+        *(
+            f"   {root_text(r):<20} {number(z):<10} {number(w)}"
+            for r, z, w in zip(p.roots, p.damping, p.natural_frequency, strict=True)
+        ),
+        f"   Hurwitz: {'yes' if p.hurwitz else 'NO'}",
+        *numbered(2, closed_loop_lines(review)),
+        *numbered(3, sampled_lines(review)),
+        *numbered(4, [step_line(review)]),
+        "",
+        "checks",
+        *(f"  {'PASS' if c.passed else 'FAIL'}  {CHECK_LABELS[c.name]}" for c in review.checks),
+        f"result          {'all checks pass' if review.passed else 'a check FAILED'}",
+    ]
+    return "\n".join(lines) + "\n"
+
+
+def period_text(period: float | None) -> str:
+    """Return the controller period as text."""
+    return "continuous" if period is None else f"sampled, h = {number(period)} s"
+
+
+def markdown_review(request: DesignRequest, review: GainReview, figures: dict[str, str]) -> str:
+    """Return the review as a Markdown document.
+
+    Parameters
+    ----------
+    request : DesignRequest
+    review : GainReview
+    figures : dict
+        ``"poles"`` and ``"step"`` (when drawn) to the PNG file names beside the document.
+
+    Returns
+    -------
+    str
+    """
+    p = review.polynomial
+    m_low, m_high = review.inertia_range
+    out = [
+        f"# Design review: {request.name}",
+        "",
+        "| input | value | from |",
+        "|---|---|---|",
+        f"| scenario | {request.name} | content hash `{request.content_hash}` |",
+        f"| gains | {gains_lines(request)[0]} | {request.sources['gains']} |",
+        f"| inertia range | m- = {number(m_low)}, m+ = {number(m_high)} kg m² "
+        f"| {request.sources['inertia']} |",
+        f"| controller | {period_text(review.period)} | {request.sources['period']} |",
+        "",
+        *(f"{line}" for line in gains_lines(request)[1:]),
+        "",
+        "## 1. Error polynomial",
+        "",
+        f"`{polynomial_text(p.coefficients)}`: Hurwitz **{'yes' if p.hurwitz else 'no'}**.",
+        "",
+        "| root | damping ratio | natural frequency [rad/s] |",
+        "|---|---|---|",
+        *(
+            f"| {root_text(r)} | {number(z)} | {number(w)} |"
+            for r, z, w in zip(p.roots, p.damping, p.natural_frequency, strict=True)
+        ),
+        "",
+        "## 2. Closed loop per joint, linearised",
+        "",
+        "Gravity and Coriolis dropped, effective gain K = (k_Δ + κ_Δ)·|N(ζ)|:",
+        "",
+        *(f"    {line}" for line in closed_loop_lines(review)),
+        "",
+        "## 3. Sampled controller",
+        "",
+        *(f"    {line}" for line in sampled_lines(review)),
+        "",
+        "| bound | value | where |",
+        "|---|---|---|",
+        f"| K_min (python-control) | {number(review.continuous.k_min)} | continuous loop, m+ |",
+        f"| Routh m+ a0/a1 | {number(review.k_min_routh)} | continuous loop, m+ |",
+    ]
+    if review.sampled is not None:
+        k_lo, k_hi = review.window
+        out += [
+            f"| K_low(h) | {number(review.sampled.k_min)} | sampled loop, m+ |",
+            f"| K_max(h) | {number(review.sampled.k_max)} | sampled loop, m- |",
+            f"| window | [{number(k_lo)}, {number(k_hi)}] "
+            f"| {'**empty**' if review.window_empty else 'not empty'} |",
+        ]
+    out += ["", f"![pole map]({figures['poles']})" if "poles" in figures else "", ""]
+    out += ["## 4. Step response of the error filter", "", step_line(review) + ".", ""]
+    if "step" in figures:
+        out += [f"![step response]({figures['step']})", ""]
+    out += ["## Checks", "", "| check | result |", "|---|---|"]
+    out += [
+        f"| {CHECK_LABELS[c.name]} | {'pass' if c.passed else '**FAIL**'} |" for c in review.checks
+    ]
+    out += ["", f"**{'All checks pass.' if review.passed else 'A check failed.'}**", ""]
+    return "\n".join(out)
+
+
+def json_review(request: DesignRequest, review: GainReview) -> dict[str, Any]:
+    """Return the review as a JSON-ready dict (infinite bounds as None, roots as [re, im]).
+
+    Parameters
+    ----------
+    request : DesignRequest
+    review : GainReview
+
+    Returns
+    -------
+    dict
+    """
+    p = review.polynomial
+    g = review.gains
+
+    def finite(value: float | None) -> float | None:
+        return value if value is not None and math.isfinite(value) else None
+
+    sampled = None
+    if review.sampled is not None:
+        sampled = {
+            "period": review.period,
+            "K_low": finite(review.sampled.k_min),
+            "K_max": finite(review.sampled.k_max),
+            "is_interval": review.sampled.is_interval,
+        }
+    k_lo, k_hi = review.window
+    return {
+        "scenario": {"name": request.name, "content_hash": request.content_hash},
+        "sources": dict(request.sources),
+        "gains": {
+            "k_p": g.k_p,
+            "k_i": g.k_i,
+            "k_d": g.k_d,
+            "gamma": g.gamma,
+            "linked": g.linked,
+        },  # fmt: skip
+        "inertia_range": list(review.inertia_range),
+        "error_polynomial": {
+            "coefficients": list(p.coefficients),
+            "roots": [[r.real, r.imag] for r in p.roots],
+            "damping": [finite(z) for z in p.damping],
+            "natural_frequency": list(p.natural_frequency),
+            "hurwitz": p.hurwitz,
+        },
+        "closed_loop": {
+            "K_min": finite(review.continuous.k_min),
+            "K_min_routh": review.k_min_routh,
+        },
+        "sampled": sampled,
+        "window": {"K_min": finite(k_lo), "K_max": finite(k_hi), "empty": review.window_empty},
+        "step": None
+        if review.step is None
+        else {
+            "rise_time": review.step.rise_time,
+            "settling_time": review.step.settling_time,
+            "overshoot": review.step.overshoot,
+        },
+        "checks": {c.name: c.passed for c in review.checks},
+        "passed": review.passed,
+    }
+
+
+def json_text(request: DesignRequest, review: GainReview) -> str:
+    """Return :func:`json_review` as indented JSON text ending with a newline."""
+    return json.dumps(json_review(request, review), indent=2, allow_nan=False) + "\n"
+
+
+def figure_names(report: Path) -> dict[str, str]:
+    """Return the PNG file names written beside a Markdown report ``NAME.md``."""
+    return {"poles": f"{report.stem}_poles.png", "step": f"{report.stem}_step.png"}
+
+
+def write_report(request: DesignRequest, review: GainReview, report: Path) -> list[Path]:
+    """Write the Markdown review and its figures; return the files written.
+
+    Parameters
+    ----------
+    request : DesignRequest
+    review : GainReview
+    report : Path
+        The Markdown file; the PNGs go beside it.
+
+    Returns
+    -------
+    list of Path
+    """
+    # Imported here: matplotlib and the writer are needed only for a report.
+    from fmu_ctrl.output import atomic_write_bytes
+    from fmu_ctrl.review_plots import review_figures
+
+    report.parent.mkdir(parents=True, exist_ok=True)
+    names = figure_names(report)
+    images = review_figures(review)
+    written = []
+    for key, payload in images.items():
+        written.append(report.parent / names[key])
+        atomic_write_bytes(written[-1], payload)
+    drawn = {k: v for k, v in names.items() if k in images}
+    atomic_write_bytes(report, markdown_review(request, review, drawn).encode("utf-8"))
+    return [*written, report]

@@ -1,0 +1,173 @@
+"""``fmu-ctrl check-gains``: output, exit codes, reports, and the summary's gain window."""
+
+import json
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from fmu_ctrl.cli import main
+
+ROOT = Path(__file__).resolve().parent.parent
+PAPER = ROOT / "scenarios" / "paper.json"
+
+
+def run(argv, capsys):
+    status = main([str(a) for a in argv])
+    out, err = capsys.readouterr()
+    return status, out, err
+
+
+def vendor_scenario(tmp_path: Path, design: dict | None = None) -> Path:
+    document = json.loads(PAPER.read_text())
+    (tmp_path / "vendor.fmu").write_bytes(b"not read by check-gains")
+    document["plant"] = {"fmu": "vendor.fmu"}
+    if design is not None:
+        document["design"] = design
+    path = tmp_path / "vendor.json"
+    path.write_text(json.dumps(document))
+    return path
+
+
+def test_paper_scenario_passes_and_prints_every_section(capsys):
+    status, out, _ = run(["check-gains", PAPER], capsys)
+    assert status == 0
+    assert "Hurwitz: yes" in out and "all checks pass" in out
+    assert "K_min = 1.44065 (python-control, at m+); Routh m+ a0/a1 = 1.44065" in out
+    assert "rise time 6.69843 s" in out and "overshoot 0 %" in out
+    assert "sampled loop: not reviewed" in out
+
+
+def test_json_has_the_same_numbers_and_the_window(capsys):
+    status, out, _ = run(["check-gains", PAPER, "--period", "1e-3", "--json"], capsys)
+    review = json.loads(out)
+    assert status == 0 and review["passed"] is True
+    assert review["closed_loop"]["K_min"] == pytest.approx(review["closed_loop"]["K_min_routh"])
+    assert review["sampled"]["K_max"] == pytest.approx(2 * review["inertia_range"][0] / 1e-3, 1e-3)
+    assert review["window"]["empty"] is False
+    assert review["scenario"]["name"] == "paper"
+
+
+@pytest.mark.parametrize(
+    ("argv", "failed_check"),
+    [
+        (["--gamma", "-0.5", "--k-delta", "0.1"], "error_polynomial_hurwitz"),
+        (["--kp", "1", "--ki", "0", "--kd", "1"], "closed_loop_stabilisable"),
+        (["--gamma", "0.5", "--k-delta", "0.1", "--period", "0.5"], "gain_window_not_empty"),
+        ([PAPER, "--period", "0.5"], "gain_window_not_empty"),
+    ],
+)
+def test_a_failed_check_exits_1(argv, failed_check, capsys):
+    status, out, _ = run(["check-gains", *argv, "--json"], capsys)
+    assert status == 1
+    review = json.loads(out)
+    assert review["checks"][failed_check] is False and review["passed"] is False
+
+
+def test_unlinked_gains_are_reviewed_with_a_note(capsys):
+    status, out, _ = run(["check-gains", "--kp", "3", "--ki", "2", "--kd", "1"], capsys)
+    assert status == 0
+    assert "break the paper's linking" in out
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        ([], "give a scenario"),
+        (["--gamma", "0.5"], "give a scenario"),
+        (["--gamma", "x", "--k-delta", "1"], "--gamma: not a number"),
+        (["--gamma", "0.5", "--k-delta", "0"], "--k-delta finite and > 0"),
+        (["--gamma", "nan", "--k-delta", "1"], "--gamma must be finite"),
+        (["--kp", "1", "--ki", "1"], "go together"),
+        (["--kp", "1", "--ki", "1", "--kd", "0"], "--kd > 0"),
+        (["--kp", "1", "--ki", "1", "--kd", "1", "--gamma", "1"], "not both"),
+        ([PAPER, "--inertia", "2", "1"], "0 < MMIN <= MMAX"),
+        ([PAPER, "--inertia", "0", "1"], "0 < MMIN <= MMAX"),
+        ([PAPER, "--period", "0"], "--period must be"),
+        ([PAPER, "--period=-1e-3"], "--period must be"),
+        (["no-such-scenario.json"], "no such file"),
+    ],
+)
+def test_bad_input_exits_2_with_one_line(argv, message, capsys):
+    status, out, err = run(["check-gains", *argv], capsys)
+    assert status == 2 and out == ""
+    assert err.count("\n") == 1 and message in err and err.startswith("fmu-ctrl: error: ")
+
+
+def test_vendor_fmu_needs_an_inertia_range(tmp_path, capsys):
+    status, _, err = run(["check-gains", vendor_scenario(tmp_path)], capsys)
+    assert status == 2 and "give --inertia MMIN MMAX" in err
+    status, out, _ = run(
+        ["check-gains", vendor_scenario(tmp_path), "--inertia", "0.2", "4"], capsys
+    )
+    assert status == 0 and "[--inertia]" in out and "K_min = 1 " in out
+
+
+def test_vendor_fmu_reads_design_inertia_range(tmp_path, capsys):
+    path = vendor_scenario(tmp_path, {"inertia_range": [0.2, 4.0]})
+    status, out, _ = run(["check-gains", path, "--json"], capsys)
+    assert status == 0
+    review = json.loads(out)
+    assert review["inertia_range"] == [0.2, 4.0]
+    assert review["sources"]["inertia"] == "scenario design.inertia_range"
+    assert review["closed_loop"]["K_min"] == pytest.approx(4.0 * 0.5 / 2, rel=1e-9)
+
+
+@pytest.mark.parametrize("design", [{"inertia_range": [4.0, 0.2]}, {"inertia_range": [0, 1]}])
+def test_a_bad_design_inertia_range_is_a_scenario_error(tmp_path, design, capsys):
+    status, _, err = run(["check-gains", vendor_scenario(tmp_path, design)], capsys)
+    assert status == 2 and "design.inertia_range" in err
+
+
+@pytest.mark.parametrize("period", [None, "1e-3"])
+def test_two_reports_of_one_design_are_byte_identical(tmp_path, period, capsys):
+    extra = ["--period", period] if period else []
+    for name in ("a", "b"):
+        report_path = tmp_path / name / "r.md"
+        assert main(["check-gains", str(PAPER), *extra, "--report", str(report_path)]) == 0
+    capsys.readouterr()
+    files = sorted(p.name for p in (tmp_path / "a").iterdir())
+    assert files == ["r.md", "r_poles.png", "r_step.png"]
+    for name in files:
+        assert (tmp_path / "a" / name).read_bytes() == (tmp_path / "b" / name).read_bytes()
+    report = (tmp_path / "a" / "r.md").read_text()
+    digest = json.loads(subprocess_check_gains([PAPER, "--json"]).stdout)["scenario"]
+    assert digest["content_hash"] in report and "# Design review: paper" in report
+    assert "![pole map](r_poles.png)" in report and "![step response](r_step.png)" in report
+    assert not re.search(r"\d{4}-\d{2}-\d{2}|\d{2}:\d{2}:\d{2}", report)  # no timestamps
+    assert b"Software" not in (tmp_path / "a" / "r_poles.png").read_bytes()
+
+
+def subprocess_check_gains(argv) -> subprocess.CompletedProcess:
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    return subprocess.run(
+        [sys.executable, "-m", "fmu_ctrl", "check-gains", *map(str, argv)],
+        capture_output=True, text=True, env=env, check=False, timeout=120,
+    )  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    ("argv", "status"),
+    [([PAPER], 0), ([PAPER, "--period", "0.5"], 1), (["--gamma", "oops", "--k-delta", "1"], 2)],
+)
+def test_console_exit_status_and_no_traceback(argv, status):
+    done = subprocess_check_gains(argv)
+    assert done.returncode == status
+    assert "Traceback" not in done.stderr
+
+
+def test_simulate_summary_reports_the_gain_window(tmp_path, capsys):
+    assert (
+        main(["simulate", str(PAPER), "--out", str(tmp_path), "--stop-time", "3", "--quiet"]) == 0
+    )
+    window = json.loads((tmp_path / "summary.json").read_text())["gain_window"]
+    assert window["K_min"] == pytest.approx(1.44065, rel=1e-5)
+    assert window["K_max"] is None and window["fraction_above_K_max"] is None
+    # K(0) = 0 (N(0) = 0) and K(t) reaches tens within 2 s: some, not all, time below K_min.
+    assert 0.0 < window["fraction_below_K_min"] < 1.0
+    header, *rows = (tmp_path / "results.csv").read_text().splitlines()
+    k_eff = [float(r.split(",")[header.split(",").index('"K_eff"')]) for r in rows]
+    assert min(k_eff) < window["K_min"] < max(k_eff)
