@@ -5,7 +5,8 @@ Writes, next to this script:
 - ``TwoLinkArm_in.csv``: the input (u = 0 throughout),
 - ``TwoLinkArm_ref.opt``: start/stop time, output step and relative tolerance,
 - ``TwoLinkArm_ref.csv``: the reference result of fmpy's ``simulate_fmu``
-  (Model Exchange, SUNDIALS CVode, settings from the ``.opt`` file).
+  (Model Exchange, SUNDIALS CVode, settings from the ``.opt`` file;
+  the FMU also offers Co-Simulation, so the interface is chosen explicitly).
 
 Run from the repository root: ``PYTHONPATH=. python plant_fmu/make_reference.py``.
 """
@@ -52,6 +53,7 @@ def simulate(fmu: Path, input_csv: Path) -> np.ndarray:
 
     return simulate_fmu(
         str(fmu),
+        fmi_type="ModelExchange",  # fmpy would pick Co-Simulation by default
         start_time=START_TIME,
         stop_time=STOP_TIME,
         solver=SOLVER,

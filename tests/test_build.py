@@ -1,26 +1,64 @@
-"""Tests of fmu_ctrl.build: caching, atomic output, error reporting."""
+"""Tests of fmu_ctrl.build: model registry, generated files, caching, atomic output, errors."""
 
 from __future__ import annotations
 
+import dataclasses
 import shutil
+import xml.etree.ElementTree as ET
 import zipfile
 from pathlib import Path
 
 import pytest
 
 from fmu_ctrl import build
-from fmu_ctrl.exceptions import BuildError, FmuCtrlError
+from fmu_ctrl.exceptions import BuildError, FmuCtrlError, InputError
 
 
 @pytest.fixture
 def plant_copy(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
-    """A private copy of plant_fmu/ that build.py is pointed at."""
+    """A private copy of plant_fmu/src that build.py is pointed at."""
     copy = tmp_path / "plant_fmu"
-    copy.mkdir()
-    shutil.copy(build.PLANT_DIR / "modelDescription.xml", copy)
     shutil.copytree(build.PLANT_DIR / "src", copy / "src")
     monkeypatch.setattr(build, "PLANT_DIR", copy)
     return copy
+
+
+def test_builtin_models_and_defaults() -> None:
+    assert build.BUILTIN_MODELS == ("TwoLinkArm", "ThreeLinkArm")
+    assert build.MODEL_IDENTIFIER == "TwoLinkArm"
+    assert build.builtin_plant_fmu() == build.builtin_plant_fmu("TwoLinkArm")
+    three = build.builtin_plant_fmu("ThreeLinkArm")
+    assert three.name.startswith("ThreeLinkArm-") and three.suffix == ".fmu"
+    with zipfile.ZipFile(three) as archive:
+        assert "binaries/linux64/ThreeLinkArm.so" in archive.namelist()
+
+
+def test_unknown_model_is_an_input_error(tmp_path: Path) -> None:
+    with pytest.raises(InputError, match="unknown built-in plant model 'FourLinkArm'") as info:
+        build.builtin_plant_fmu("FourLinkArm")
+    assert "TwoLinkArm, ThreeLinkArm" in str(info.value)
+    with pytest.raises(InputError):
+        build.build_plant(tmp_path / "x.fmu", "FourLinkArm")
+    assert not (tmp_path / "x.fmu").exists()
+
+
+def test_guids_identifiers_and_generated_files_agree() -> None:
+    guids = set()
+    for model in build.BUILTIN_MODELS:
+        arm = build._arm(model)
+        files = build._generated_files(arm)
+        root = ET.fromstring(files["modelDescription.xml"])
+        assert root.get("guid") == arm.guid and root.get("modelName") == model
+        for interface in ("ModelExchange", "CoSimulation"):
+            assert root.find(interface).get("modelIdentifier") == model
+        assert f'#define MODEL_GUID "{arm.guid}"' in files["model_description.h"]
+        assert f'#define MODEL_IDENTIFIER "{model}"' in files["model_description.h"]
+        names = [v.get("name") for v in root.iter("ScalarVariable")]
+        assert files["model_description.c"].count("CAUSALITY_") == len(names)
+        for name in names:
+            assert f'{{"{name}", ' in files["model_description.c"]
+        guids.add(arm.guid)
+    assert len(guids) == len(build.BUILTIN_MODELS)
 
 
 def test_cache_hit_does_not_rebuild(plant_copy: Path, monkeypatch: pytest.MonkeyPatch) -> None:
@@ -32,19 +70,32 @@ def test_cache_hit_does_not_rebuild(plant_copy: Path, monkeypatch: pytest.Monkey
     assert first.stat().st_mtime_ns == stamp
 
 
-@pytest.mark.parametrize("changed", ["src/model.c", "src/model_api.h", "modelDescription.xml"])
-def test_changed_input_triggers_rebuild(plant_copy: Path, changed: str) -> None:
+@pytest.mark.parametrize("changed", ["src/model.c", "src/model_api.h", "src/fmi2_glue.c"])
+def test_changed_source_triggers_rebuild(plant_copy: Path, changed: str) -> None:
     first = build.builtin_plant_fmu()
     path = plant_copy / changed
-    text = path.read_text()
-    marker = "<!-- edited -->" if path.suffix == ".xml" else "/* edited */"
-    path.write_text(text + marker + "\n")
+    marker = "/* edited */"
+    path.write_text(path.read_text() + marker + "\n")
     second = build.builtin_plant_fmu()
     assert second != first and second.is_file()
     with zipfile.ZipFile(second) as archive:
-        shipped = "modelDescription.xml" if path.suffix == ".xml" else f"sources/{path.name}"
-        assert marker in archive.read(shipped).decode()
+        assert marker in archive.read(f"sources/{path.name}").decode()
     assert not list((plant_copy / "build").glob("*.tmp"))
+
+
+def test_changed_description_triggers_rebuild(
+    plant_copy: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    first = build.builtin_plant_fmu()
+    heavier = dataclasses.replace(build._arm("TwoLinkArm"), masses=(5.0, 2.5))
+    monkeypatch.setitem(build._MODELS, "TwoLinkArm", heavier)
+    second = build.builtin_plant_fmu()
+    assert second != first
+    with zipfile.ZipFile(second) as archive:
+        xml = archive.read("modelDescription.xml").decode()
+        table = archive.read("sources/model_description.c").decode()
+    assert '<ScalarVariable name="m2"' in xml and 'start="2.5"' in xml
+    assert '{"m2", CAUSALITY_PARAMETER, VARIABILITY_FIXED, 2.5},' in table
 
 
 def test_missing_compiler_raises_build_error(
@@ -58,28 +109,36 @@ def test_missing_compiler_raises_build_error(
     assert not list((plant_copy / "build").glob("*"))
 
 
-def test_compile_error_carries_compiler_stderr(plant_copy: Path, tmp_path: Path) -> None:
-    model_c = plant_copy / "src" / "model.c"
-    model_c.write_text(model_c.read_text() + "\nthis is not C;\n")
+@pytest.mark.parametrize(
+    ("model", "source"), [("TwoLinkArm", "model.c"), ("ThreeLinkArm", "nlink_arm.c")]
+)
+def test_compile_error_carries_compiler_stderr(
+    plant_copy: Path, tmp_path: Path, model: str, source: str
+) -> None:
+    path = plant_copy / "src" / source
+    path.write_text(path.read_text() + "\nthis is not C;\n")
     with pytest.raises(BuildError) as info:
-        build.build_plant(tmp_path / "out" / "arm.fmu")
+        build.build_plant(tmp_path / "out" / "arm.fmu", model)
     first_line, *details = str(info.value).splitlines()
-    assert first_line.startswith("compiling TwoLinkArm failed")
-    assert any("model.c" in line and "error" in line for line in details)
+    assert first_line.startswith(f"compiling {model} failed")
+    assert any(source in line and "error" in line for line in details)
     assert not (tmp_path / "out" / "arm.fmu").exists()
     assert not list((tmp_path / "out").glob("*.tmp"))
 
 
-def test_guid_mismatch_is_a_build_error(plant_copy: Path, tmp_path: Path) -> None:
-    xml = plant_copy / "modelDescription.xml"
-    xml.write_text(xml.read_text().replace("{f9e71f36", "{00000000", 1))
-    with pytest.raises(BuildError, match="GUID mismatch"):
-        build.build_plant(tmp_path / "arm.fmu")
+def test_two_link_source_refuses_another_link_count(
+    plant_copy: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    wrong = dataclasses.replace(build._arm("ThreeLinkArm"), equations=("model.c", "model.h"))
+    monkeypatch.setitem(build._MODELS, "ThreeLinkArm", wrong)
+    with pytest.raises(BuildError, match="build it with N_LINKS = 2"):
+        build.build_plant(tmp_path / "arm.fmu", "ThreeLinkArm")
 
 
-def test_build_is_deterministic(tmp_path: Path) -> None:
-    first = build.build_plant(tmp_path / "a" / "arm.fmu")
-    second = build.build_plant(tmp_path / "b" / "arm.fmu")
+@pytest.mark.parametrize("model", build.BUILTIN_MODELS)
+def test_build_is_deterministic(tmp_path: Path, model: str) -> None:
+    first = build.build_plant(tmp_path / "a" / "arm.fmu", model)
+    second = build.build_plant(tmp_path / "b" / "arm.fmu", model=model)
     assert first == tmp_path / "a" / "arm.fmu"
     assert first.read_bytes() == second.read_bytes()
     with zipfile.ZipFile(first) as archive:

@@ -1,4 +1,8 @@
-"""Tests of the built-in TwoLinkArm FMU: FMI conformance, glue, physics."""
+"""Tests of the built-in TwoLinkArm FMU as Model Exchange: FMI conformance, glue, physics.
+
+fmpy's ``simulate_fmu`` picks Co-Simulation when an FMU offers both
+interfaces, so every Model Exchange run here passes ``fmi_type`` explicitly.
+"""
 
 from __future__ import annotations
 
@@ -20,7 +24,6 @@ from fmpy.fmi2 import (
     fmi2CallbackFreeMemoryTYPE,
     fmi2CallbackFunctions,
     fmi2CallbackLoggerTYPE,
-    fmi2CoSimulation,
     fmi2Error,
     fmi2False,
     fmi2ModelExchange,
@@ -207,40 +210,45 @@ def test_validate_fmu_reports_no_problem(plant_fmu_path: Path) -> None:
 def test_fmu_layout_ships_binary_and_declared_sources(plant_fmu_path: Path, md) -> None:
     names = set(zipfile.ZipFile(plant_fmu_path).namelist())
     assert {"modelDescription.xml", "binaries/linux64/TwoLinkArm.so"} <= names
-    (config,) = md.buildConfigurations
-    declared = [f for fs in config.sourceFileSets for f in fs.sourceFiles]
-    assert sorted(declared) == sorted(p.name for p in (PLANT_DIR / "src").glob("*.c"))
-    assert {f"sources/{f}" for f in declared} <= names
-    headers = {p.name for p in (PLANT_DIR / "src").glob("*.h")}
-    assert {f"sources/{h}" for h in headers} <= names
+    sources = ["fmi2_glue.c", "model.c", "model_description.c"]
+    for config in md.buildConfigurations:  # one for ModelExchange, one for CoSimulation
+        declared = [f for fs in config.sourceFileSets for f in fs.sourceFiles]
+        assert sorted(declared) == sources
+    headers = ["model.h", "model_api.h", "model_description.h"]
+    assert {f"sources/{f}" for f in sources + headers} == {n for n in names if "sources/" in n}
 
 
 def test_model_description_matches_contract(md) -> None:
     assert md.modelName == md.modelExchange.modelIdentifier == "TwoLinkArm"
-    assert md.coSimulation is None
+    assert md.coSimulation.modelIdentifier == "TwoLinkArm"
+    assert not md.coSimulation.canInterpolateInputs
+    assert md.coSimulation.maxOutputDerivativeOrder == 0
     assert md.numberOfEventIndicators == 0
     assert [d.variable.derivative.name for d in md.derivatives] == STATES
     assert [v.name for v in md.modelVariables if v.causality == "input"] == ["u[1]", "u[2]"]
     outputs = [v.name for v in md.modelVariables if v.causality == "output"]
     assert outputs == [*STATES, "tau[1]", "tau[2]", "energy"]
+    assert md.modelVariables[-1].name == "max_internal_step"
+    assert md.modelVariables[-1].valueReference == 32  # appended: older references unchanged
     assert md.defaultExperiment.startTime == "0" and md.defaultExperiment.stopTime == "10"
 
 
-def test_guid_in_header_matches_model_description(md) -> None:
-    header = (PLANT_DIR / "src" / "model.h").read_text()
+def test_guid_in_shipped_header_matches_model_description(plant_fmu_path: Path, md) -> None:
+    header = zipfile.ZipFile(plant_fmu_path).read("sources/model_description.h").decode()
     assert f'#define MODEL_GUID "{md.guid}"' in header
+    assert md.guid == "{f9e71f36-4ac6-4073-813e-a0090be0a26e}"  # stable across rebuilds
 
 
-def test_sources_compile_warning_free(tmp_path: Path) -> None:
-    cc = shutil.which("cc") or shutil.which("gcc")
-    if cc is None:
+@pytest.mark.parametrize("model", build.BUILTIN_MODELS)
+def test_sources_compile_warning_free(tmp_path: Path, model: str) -> None:
+    if shutil.which("cc") is None:
         pytest.skip("no C compiler")
-    flags = ["-Wall", "-Wextra", "-Wpedantic", "-std=c99", "-O2", "-fPIC", "-shared"]
-    headers = build._fmi_headers()
-    sources = sorted(str(p) for p in (PLANT_DIR / "src").glob("*.c"))
+    arm = build._arm(model)
+    generated = build._write_generated(arm, tmp_path / "generated")
+    command = build._compile_command(arm, generated, tmp_path / "arm.so")
+    assert {"-Wall", "-Wextra"} <= set(command)
     result = subprocess.run(
-        [cc, *flags, "-I", str(headers), "-I", str(PLANT_DIR / "src"), *sources, "-lm"]
-        + ["-o", str(tmp_path / "arm.so")],
+        [*command, "-Wpedantic", "-Wshadow", "-Wconversion", "-Wno-sign-conversion"],
         capture_output=True,
         text=True,
     )
@@ -272,6 +280,7 @@ def test_reproduces_cross_check_reference(plant_fmu_path: Path) -> None:
     names = list(reference.dtype.names[1:])
     result = fmpy.simulate_fmu(
         str(plant_fmu_path),
+        fmi_type="ModelExchange",
         start_time=opts["StartTime"],
         stop_time=opts["StopTime"],
         solver="CVode",
@@ -292,6 +301,7 @@ def test_reproduces_cross_check_reference(plant_fmu_path: Path) -> None:
 def test_energy_is_conserved_without_input_and_friction(plant_fmu_path: Path) -> None:
     result = fmpy.simulate_fmu(
         str(plant_fmu_path),
+        fmi_type="ModelExchange",
         stop_time=10.0,
         solver="CVode",
         relative_tolerance=1e-10,
@@ -307,6 +317,7 @@ def test_energy_is_conserved_without_input_and_friction(plant_fmu_path: Path) ->
 def test_friction_dissipates_energy(plant_fmu_path: Path) -> None:
     result = fmpy.simulate_fmu(
         str(plant_fmu_path),
+        fmi_type="ModelExchange",
         stop_time=5.0,
         relative_tolerance=1e-10,
         output_interval=0.01,
@@ -484,9 +495,9 @@ def test_fmpy_instantiate_with_wrong_guid_raises(unzipped: Path, md) -> None:
     fmu.freeLibrary()
 
 
-def test_co_simulation_and_bad_arguments_are_rejected_at_instantiation(arm: Arm) -> None:
-    assert arm.instantiate(kind=fmi2CoSimulation) is None
-    assert any("Model Exchange only" in m for m in arm.errors())
+def test_unknown_type_and_bad_arguments_are_rejected_at_instantiation(arm: Arm) -> None:
+    assert arm.instantiate(kind=2) is None  # neither fmi2ModelExchange nor fmi2CoSimulation
+    assert any("does not implement fmuType 2" in m for m in arm.errors())
     assert arm.instantiate(name=None) is None
     assert any("instanceName" in m for m in arm.errors())
     assert arm.instantiate(name=b"") is None

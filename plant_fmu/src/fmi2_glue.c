@@ -1,20 +1,30 @@
 /*
- * fmi2_glue.c - model-independent FMI 2.0 Model Exchange glue.
+ * fmi2_glue.c - model-independent FMI 2.0 glue: Model Exchange and
+ * Co-Simulation.
  *
- * Everything FMI-specific lives here: the calling-sequence state machine,
- * argument checks, logging and memory management through the importer's
- * callbacks.  The physics is reached only through model_api.h, so another
- * model (a three-link arm, say) links against this file unchanged.
+ * Everything FMI-specific lives here: the calling-sequence state machines,
+ * argument checks, logging, memory management through the importer's
+ * callbacks and the Co-Simulation integrator.  The physics is reached only
+ * through model_api.h, so every model links against this file unchanged.
  *
- * Continuous-state access is factored into get_states / set_states /
- * get_derivatives, so a later Co-Simulation fmi2DoStep can run a fixed-step
- * integrator on top of the same helpers and the same mode machine.
+ * Co-Simulation: fmi2DoStep integrates the model's state derivatives with
+ * the classic fourth-order Runge-Kutta method in n equal substeps, n the
+ * smallest integer with h / n <= max_internal_step (a Real parameter of the
+ * model, model_info.max_step_vr).  Inputs are held constant over the step
+ * (canInterpolateInputs="false").  fmi2DoStep is synchronous: it never
+ * returns fmi2Pending, so stepInProgress and stepCanceled are never entered
+ * and fmi2CancelStep is always an illegal call.  A step whose evaluation
+ * fails (M not positive definite, non-finite state or derivative) returns
+ * fmi2Discard, leaves the FMU at the start of the step and enters
+ * stepFailed, where fmi2GetBooleanStatus(fmi2Terminated) is true.
  *
  * Any call that returns fmi2Error puts the instance into the FMI "error"
  * state, from which only getters, fmi2Reset and fmi2FreeInstance are legal.
- * Error messages are always logged (category logStatusError); the
+ * Error messages are always logged (category logStatusError), as are
+ * discarded steps and unavailable status queries (logStatusDiscard); the
  * per-call trace (category logCalls) only when debug logging is on.
  */
+#include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <string.h>
@@ -25,30 +35,57 @@
 typedef enum {
     MODE_INSTANTIATED = 1 << 0,
     MODE_INITIALIZATION = 1 << 1,
-    MODE_EVENT = 1 << 2,
-    MODE_CONTINUOUS_TIME = 1 << 3,
-    MODE_TERMINATED = 1 << 4,
-    MODE_ERROR = 1 << 5
+    MODE_EVENT = 1 << 2,            /* Model Exchange */
+    MODE_CONTINUOUS_TIME = 1 << 3,  /* Model Exchange */
+    MODE_STEP_COMPLETE = 1 << 4,    /* Co-Simulation */
+    MODE_STEP_IN_PROGRESS = 1 << 5, /* Co-Simulation; never entered (no fmi2Pending) */
+    MODE_STEP_FAILED = 1 << 6,      /* Co-Simulation: fmi2DoStep returned fmi2Discard */
+    MODE_STEP_CANCELED = 1 << 7,    /* Co-Simulation; never entered (needs stepInProgress) */
+    MODE_TERMINATED = 1 << 8,
+    MODE_ERROR = 1 << 9
 } Mode;
 
-/* Legal modes per group of functions (FMI 2.0 ME state machine). */
+/* Legal modes per group of functions (FMI 2.0 ME and CS state machines).
+ * An ME instance never reaches a CS-only mode and vice versa; functions of
+ * one interface also check the instance type (admit_me, admit_cs). */
+#define MODES_CS_STEPPED (MODE_STEP_COMPLETE | MODE_STEP_FAILED | MODE_STEP_CANCELED)
 #define MODES_ANY                                                                        \
     (MODE_INSTANTIATED | MODE_INITIALIZATION | MODE_EVENT | MODE_CONTINUOUS_TIME |      \
+     MODES_CS_STEPPED | MODE_STEP_IN_PROGRESS | MODE_TERMINATED | MODE_ERROR)
+#define MODES_GET                                                                        \
+    (MODE_INITIALIZATION | MODE_EVENT | MODE_CONTINUOUS_TIME | MODES_CS_STEPPED |        \
      MODE_TERMINATED | MODE_ERROR)
-#define MODES_GET (MODE_INITIALIZATION | MODE_EVENT | MODE_CONTINUOUS_TIME | MODE_TERMINATED | MODE_ERROR)
-#define MODES_SET (MODE_INSTANTIATED | MODE_INITIALIZATION | MODE_EVENT | MODE_CONTINUOUS_TIME)
+#define MODES_SET                                                                        \
+    (MODE_INSTANTIATED | MODE_INITIALIZATION | MODE_EVENT | MODE_CONTINUOUS_TIME |      \
+     MODE_STEP_COMPLETE)
 #define MODES_NOMINALS (MODE_INSTANTIATED | MODE_EVENT | MODE_CONTINUOUS_TIME | MODE_TERMINATED | MODE_ERROR)
 #define MODES_SOLVING (MODE_EVENT | MODE_CONTINUOUS_TIME)
+#define MODES_TERMINATE (MODES_SOLVING | MODES_CS_STEPPED)
+#define MODES_INPUT_DERIVATIVES (MODE_INSTANTIATED | MODE_INITIALIZATION | MODE_STEP_COMPLETE)
+#define MODES_OUTPUT_DERIVATIVES (MODES_CS_STEPPED | MODE_TERMINATED | MODE_ERROR)
+#define MODES_STATUS                                                                     \
+    (MODE_STEP_COMPLETE | MODE_STEP_IN_PROGRESS | MODE_STEP_FAILED | MODE_TERMINATED)
 
 #define LOG_BUFFER_SIZE 512
+
+/* fmi2DoStep accepts a currentCommunicationPoint this close to the FMU's
+ * time (relative to max(1, |time|)): masters compute it as start + k*h. */
+#define TIME_TOLERANCE 1e-9
+/* Guard against a runaway substep count (h / max_internal_step). */
+#define MAX_SUBSTEPS 1e9
+
+/* Co-Simulation work arrays, n_states each, in Instance.work. */
+enum { WORK_STEP_START, WORK_SUBSTEP_START, WORK_STAGE_STATE, WORK_SLOPE, WORK_SUM, N_WORK };
 
 typedef struct {
     fmi2CallbackFunctions cb; /* a copy: the importer's struct may not outlive the call */
     char *name;
+    fmi2Type type;    /* fmi2ModelExchange or fmi2CoSimulation */
     Mode mode;
     fmi2Boolean log_calls;
-    fmi2Real time;
+    fmi2Real time;    /* ME: last fmi2SetTime; CS: end of the last completed step */
     fmi2Real *r;      /* all real variables, indexed by value reference */
+    fmi2Real *work;   /* N_WORK arrays of n_states reals for fmi2DoStep */
     int stale;        /* inputs/states/parameters changed since the last model_compute */
 } Instance;
 
@@ -78,6 +115,15 @@ static void emit(const fmi2CallbackFunctions *cb, fmi2String name, fmi2Status st
     vsnprintf(raw, sizeof raw, fmt, args);
     escape_percent(raw, escaped, sizeof escaped);
     cb->logger(cb->componentEnvironment, name, status, category, escaped);
+}
+
+static void log_discard(const Instance *inst, const char *fmt, ...)
+{
+    va_list args;
+
+    va_start(args, fmt);
+    emit(&inst->cb, inst->name, fmi2Discard, "logStatusDiscard", fmt, args);
+    va_end(args);
 }
 
 /* Log before an instance exists (fmi2Instantiate argument errors). */
@@ -112,6 +158,20 @@ static fmi2Status fail(Instance *inst, const char *fn, const char *fmt, ...)
     return fmi2Error;
 }
 
+/* Log a discarded step or an unavailable status query (always logged,
+ * category logStatusDiscard) and return fmi2Discard; the mode is kept. */
+static fmi2Status discard(Instance *inst, const char *fn, const char *fmt, ...)
+{
+    char what[LOG_BUFFER_SIZE];
+    va_list args;
+
+    va_start(args, fmt);
+    vsnprintf(what, sizeof what, fmt, args);
+    va_end(args);
+    log_discard(inst, "%s: %s", fn, what);
+    return fmi2Discard;
+}
+
 /* ------------------------------------------------------- state machine */
 
 static const char *mode_name(Mode mode)
@@ -125,6 +185,14 @@ static const char *mode_name(Mode mode)
         return "event mode";
     case MODE_CONTINUOUS_TIME:
         return "continuous-time mode";
+    case MODE_STEP_COMPLETE:
+        return "step complete";
+    case MODE_STEP_IN_PROGRESS:
+        return "step in progress";
+    case MODE_STEP_FAILED:
+        return "step failed";
+    case MODE_STEP_CANCELED:
+        return "step canceled";
     case MODE_TERMINATED:
         return "terminated";
     case MODE_ERROR:
@@ -145,6 +213,32 @@ static int admit(Instance *inst, const char *fn, unsigned int modes)
     }
     log_call(inst, fn);
     return 1;
+}
+
+static const char *interface_name(fmi2Type type)
+{
+    return type == fmi2CoSimulation ? "Co-Simulation" : "Model Exchange";
+}
+
+/* Admit a function of one interface only for an instance of that type. */
+static int admit_interface(Instance *inst, const char *fn, unsigned int modes, fmi2Type type)
+{
+    if (inst != NULL && inst->type != type) {
+        fail(inst, fn, "a %s function, but this is a %s instance", interface_name(type),
+             interface_name(inst->type));
+        return 0;
+    }
+    return admit(inst, fn, modes);
+}
+
+static int admit_me(Instance *inst, const char *fn, unsigned int modes)
+{
+    return admit_interface(inst, fn, modes, fmi2ModelExchange);
+}
+
+static int admit_cs(Instance *inst, const char *fn, unsigned int modes)
+{
+    return admit_interface(inst, fn, modes, fmi2CoSimulation);
 }
 
 /* -------------------------------------------------- model evaluation */
@@ -196,6 +290,7 @@ static int settable(const Instance *inst, const ModelRealVariable *v)
     case MODE_INITIALIZATION:
         return v->causality == CAUSALITY_PARAMETER || v->causality == CAUSALITY_INPUT;
     case MODE_EVENT:
+    case MODE_STEP_COMPLETE:
         return v->causality == CAUSALITY_INPUT ||
                (v->causality == CAUSALITY_PARAMETER && v->variability == VARIABILITY_TUNABLE);
     case MODE_CONTINUOUS_TIME:
@@ -268,6 +363,119 @@ static void get_derivatives(const Instance *inst, fmi2Real dx[])
     }
 }
 
+/* ------------------------------------- Co-Simulation: the RK4 integrator */
+
+static fmi2Real *work(const Instance *inst, int which)
+{
+    return inst->work + (size_t)which * model_info.n_states;
+}
+
+/* Evaluate the model at state x and return its derivatives in dx.  NULL on
+ * success, otherwise why not; the model is left evaluated at x. */
+static const char *evaluate(Instance *inst, const fmi2Real x[], fmi2Real dx[])
+{
+    const char *why;
+    size_t i;
+
+    set_states(inst, x);
+    why = model_compute(inst->r);
+    if (why != NULL) {
+        return why;
+    }
+    inst->stale = 0;
+    get_derivatives(inst, dx);
+    for (i = 0; i < model_info.n_states; i++) {
+        if (!isfinite(x[i]) || !isfinite(dx[i])) {
+            return "a state or its derivative is not finite (the solution diverged)";
+        }
+    }
+    return NULL;
+}
+
+/* x = base + a * slope */
+static void axpy(fmi2Real x[], const fmi2Real base[], fmi2Real a, const fmi2Real slope[])
+{
+    size_t i;
+
+    for (i = 0; i < model_info.n_states; i++) {
+        x[i] = base[i] + a * slope[i];
+    }
+}
+
+/* One classic RK4 substep of length dt, inputs held.  Precondition: the
+ * model is evaluated at the current state (its derivatives are k1).  On
+ * success the model is evaluated at the new state. */
+static const char *rk4_substep(Instance *inst, fmi2Real dt)
+{
+    fmi2Real *x0 = work(inst, WORK_SUBSTEP_START);
+    fmi2Real *x = work(inst, WORK_STAGE_STATE);
+    fmi2Real *k = work(inst, WORK_SLOPE);
+    fmi2Real *sum = work(inst, WORK_SUM);
+    const char *why;
+    size_t i;
+
+    get_states(inst, x0);
+    get_derivatives(inst, k); /* k1 */
+    for (i = 0; i < model_info.n_states; i++) {
+        sum[i] = k[i];
+    }
+    axpy(x, x0, 0.5 * dt, k);
+    if ((why = evaluate(inst, x, k)) != NULL) { /* k2 */
+        return why;
+    }
+    for (i = 0; i < model_info.n_states; i++) {
+        sum[i] += 2.0 * k[i];
+    }
+    axpy(x, x0, 0.5 * dt, k);
+    if ((why = evaluate(inst, x, k)) != NULL) { /* k3 */
+        return why;
+    }
+    for (i = 0; i < model_info.n_states; i++) {
+        sum[i] += 2.0 * k[i];
+    }
+    axpy(x, x0, dt, k);
+    if ((why = evaluate(inst, x, k)) != NULL) { /* k4 */
+        return why;
+    }
+    for (i = 0; i < model_info.n_states; i++) {
+        sum[i] += k[i];
+    }
+    axpy(x, x0, dt / 6.0, sum);
+    return evaluate(inst, x, k);
+}
+
+/* Number of equal substeps for a communication step h: the smallest n with
+ * h / n <= max_step, allowing for rounding in h (h = max_step gives 1).
+ * Returns 0 if n would exceed MAX_SUBSTEPS. */
+static unsigned long substeps(fmi2Real h, fmi2Real max_step)
+{
+    const double n = ceil(h / max_step * (1.0 - 1e-12));
+
+    if (!(n <= MAX_SUBSTEPS)) {
+        return 0;
+    }
+    return n < 1.0 ? 1UL : (unsigned long)n;
+}
+
+/* Integrate from the current state over h in n substeps.  On failure the
+ * FMU is put back to the state it had at the start. */
+static const char *integrate(Instance *inst, fmi2Real h, unsigned long n)
+{
+    fmi2Real *start = work(inst, WORK_STEP_START);
+    const char *why;
+    unsigned long i;
+
+    get_states(inst, start);
+    why = evaluate(inst, start, work(inst, WORK_SLOPE));
+    for (i = 0; i < n && why == NULL; i++) {
+        why = rk4_substep(inst, h / (fmi2Real)n);
+    }
+    if (why != NULL) {
+        set_states(inst, start); /* stale: GetReal re-evaluates at the start */
+    }
+    return why;
+}
+
 /* -------------------------------------------- inquiry and logging setup */
 
 const char *fmi2GetTypesPlatform(void)
@@ -301,7 +509,8 @@ fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nC
         }
         if (strcmp(categories[i], "logCalls") == 0) {
             calls = loggingOn;
-        } else if (strcmp(categories[i], "logStatusError") != 0) {
+        } else if (strcmp(categories[i], "logStatusError") != 0 &&
+                   strcmp(categories[i], "logStatusDiscard") != 0) {
             return fail(inst, "fmi2SetDebugLogging", "unknown log category \"%s\"",
                         categories[i]);
         }
@@ -312,10 +521,21 @@ fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nC
 
 /* ------------------------------------------------ creation, destruction */
 
+static void set_start_values(Instance *inst)
+{
+    size_t i;
+
+    for (i = 0; i < model_info.n_reals; i++) {
+        inst->r[i] = model_info.reals[i].start;
+    }
+    inst->stale = 1;
+}
+
 static void free_instance(Instance *inst)
 {
     fmi2CallbackFreeMemory free_memory = inst->cb.freeMemory;
 
+    free_memory(inst->work);
     free_memory(inst->r);
     free_memory(inst->name);
     free_memory(inst);
@@ -340,9 +560,11 @@ static int valid_instantiation(const fmi2CallbackFunctions *cb, fmi2String name,
         log_early(cb, name, "fmi2Instantiate: instanceName must be a non-empty string");
         return 0;
     }
-    if (type != fmi2ModelExchange) {
-        log_early(cb, name, "fmi2Instantiate: %s implements Model Exchange only",
-                  model_info.model_identifier);
+    if (type != fmi2ModelExchange && !(type == fmi2CoSimulation && model_info.co_simulation)) {
+        log_early(cb, name, "fmi2Instantiate: %s does not implement fmuType %d (%s)",
+                  model_info.model_identifier, (int)type,
+                  model_info.co_simulation ? "Model Exchange and Co-Simulation only"
+                                           : "Model Exchange only");
         return 0;
     }
     if (guid == NULL || strcmp(guid, model_info.guid) != 0) {
@@ -374,17 +596,19 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     inst->cb = *functions;
     inst->name = (char *)functions->allocateMemory(strlen(instanceName) + 1, 1);
     inst->r = (fmi2Real *)functions->allocateMemory(model_info.n_reals, sizeof(fmi2Real));
-    if (inst->name == NULL || inst->r == NULL) {
+    inst->work = (fmi2Real *)functions->allocateMemory(N_WORK * model_info.n_states + 1,
+                                                       sizeof(fmi2Real));
+    if (inst->name == NULL || inst->r == NULL || inst->work == NULL) {
         log_early(functions, instanceName, "fmi2Instantiate: out of memory");
         free_instance(inst); /* freeMemory(NULL) is a no-op by the standard */
         return NULL;
     }
     strcpy(inst->name, instanceName);
+    inst->type = fmuType;
     inst->mode = MODE_INSTANTIATED;
     inst->log_calls = loggingOn;
     inst->time = 0.0;
-    model_set_defaults(inst->r);
-    inst->stale = 1;
+    set_start_values(inst);
     log_call(inst, "fmi2Instantiate");
     return inst;
 }
@@ -408,8 +632,8 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined,
 {
     Instance *inst = (Instance *)c;
 
-    (void)toleranceDefined; /* no internal solver: the importer integrates */
-    (void)tolerance;
+    (void)toleranceDefined; /* ME: the importer integrates; CS: fixed-step RK4, */
+    (void)tolerance;        /* accuracy set by max_internal_step, not a tolerance */
     if (!admit(inst, "fmi2SetupExperiment", MODE_INSTANTIATED)) {
         return fmi2Error;
     }
@@ -444,7 +668,17 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component c)
     if (refresh(inst, "fmi2ExitInitializationMode") != fmi2OK) {
         return fmi2Error;
     }
-    inst->mode = MODE_EVENT;
+    if (inst->type == fmi2CoSimulation) {
+        const fmi2Real max_step = inst->r[model_info.max_step_vr];
+
+        if (!(max_step > 0.0 && isfinite(max_step))) {
+            return fail(inst, "fmi2ExitInitializationMode", "%s must be positive and finite, got %g",
+                        model_info.reals[model_info.max_step_vr].name, max_step);
+        }
+        inst->mode = MODE_STEP_COMPLETE;
+    } else {
+        inst->mode = MODE_EVENT;
+    }
     return fmi2OK;
 }
 
@@ -452,7 +686,7 @@ fmi2Status fmi2Terminate(fmi2Component c)
 {
     Instance *inst = (Instance *)c;
 
-    if (!admit(inst, "fmi2Terminate", MODES_SOLVING)) {
+    if (!admit(inst, "fmi2Terminate", MODES_TERMINATE)) {
         return fmi2Error;
     }
     inst->mode = MODE_TERMINATED;
@@ -466,10 +700,9 @@ fmi2Status fmi2Reset(fmi2Component c)
     if (!admit(inst, "fmi2Reset", MODES_ANY)) {
         return fmi2Error;
     }
-    model_set_defaults(inst->r);
+    set_start_values(inst);
     inst->mode = MODE_INSTANTIATED;
     inst->time = 0.0;
-    inst->stale = 1;
     return fmi2OK;
 }
 
@@ -647,7 +880,7 @@ fmi2Status fmi2EnterEventMode(fmi2Component c)
 {
     Instance *inst = (Instance *)c;
 
-    if (!admit(inst, "fmi2EnterEventMode", MODES_SOLVING)) {
+    if (!admit_me(inst, "fmi2EnterEventMode", MODES_SOLVING)) {
         return fmi2Error;
     }
     inst->mode = MODE_EVENT;
@@ -658,7 +891,7 @@ fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *eventInfo)
 {
     Instance *inst = (Instance *)c;
 
-    if (!admit(inst, "fmi2NewDiscreteStates", MODE_EVENT)) {
+    if (!admit_me(inst, "fmi2NewDiscreteStates", MODE_EVENT)) {
         return fmi2Error;
     }
     if (eventInfo == NULL) {
@@ -678,7 +911,7 @@ fmi2Status fmi2EnterContinuousTimeMode(fmi2Component c)
 {
     Instance *inst = (Instance *)c;
 
-    if (!admit(inst, "fmi2EnterContinuousTimeMode", MODE_EVENT)) {
+    if (!admit_me(inst, "fmi2EnterContinuousTimeMode", MODE_EVENT)) {
         return fmi2Error;
     }
     inst->mode = MODE_CONTINUOUS_TIME;
@@ -693,7 +926,7 @@ fmi2Status fmi2CompletedIntegratorStep(fmi2Component c,
     Instance *inst = (Instance *)c;
 
     (void)noSetFMUStatePriorToCurrentPoint;
-    if (!admit(inst, "fmi2CompletedIntegratorStep", MODE_CONTINUOUS_TIME)) {
+    if (!admit_me(inst, "fmi2CompletedIntegratorStep", MODE_CONTINUOUS_TIME)) {
         return fmi2Error;
     }
     if (enterEventMode == NULL || terminateSimulation == NULL) {
@@ -711,10 +944,10 @@ fmi2Status fmi2SetTime(fmi2Component c, fmi2Real time)
 {
     Instance *inst = (Instance *)c;
 
-    if (!admit(inst, "fmi2SetTime", MODES_SOLVING)) {
+    if (!admit_me(inst, "fmi2SetTime", MODES_SOLVING)) {
         return fmi2Error;
     }
-    inst->time = time; /* the arm is autonomous; kept for the log and a later DoStep */
+    inst->time = time; /* the models are autonomous: kept, not used */
     return fmi2OK;
 }
 
@@ -722,7 +955,7 @@ fmi2Status fmi2SetContinuousStates(fmi2Component c, const fmi2Real x[], size_t n
 {
     Instance *inst = (Instance *)c;
 
-    if (!admit(inst, "fmi2SetContinuousStates", MODE_CONTINUOUS_TIME) ||
+    if (!admit_me(inst, "fmi2SetContinuousStates", MODE_CONTINUOUS_TIME) ||
         !check_state_count(inst, "fmi2SetContinuousStates", x, nx, model_info.n_states,
                            "states")) {
         return fmi2Error;
@@ -735,7 +968,7 @@ fmi2Status fmi2GetDerivatives(fmi2Component c, fmi2Real derivatives[], size_t nx
 {
     Instance *inst = (Instance *)c;
 
-    if (!admit(inst, "fmi2GetDerivatives", MODES_GET) ||
+    if (!admit_me(inst, "fmi2GetDerivatives", MODES_GET) ||
         !check_state_count(inst, "fmi2GetDerivatives", derivatives, nx, model_info.n_states,
                            "derivatives")) {
         return fmi2Error;
@@ -751,7 +984,7 @@ fmi2Status fmi2GetEventIndicators(fmi2Component c, fmi2Real eventIndicators[], s
 {
     Instance *inst = (Instance *)c;
 
-    if (!admit(inst, "fmi2GetEventIndicators", MODES_GET) ||
+    if (!admit_me(inst, "fmi2GetEventIndicators", MODES_GET) ||
         !check_state_count(inst, "fmi2GetEventIndicators", eventIndicators, ni,
                            model_info.n_event_indicators, "event indicators")) {
         return fmi2Error;
@@ -763,7 +996,7 @@ fmi2Status fmi2GetContinuousStates(fmi2Component c, fmi2Real x[], size_t nx)
 {
     Instance *inst = (Instance *)c;
 
-    if (!admit(inst, "fmi2GetContinuousStates", MODES_GET) ||
+    if (!admit_me(inst, "fmi2GetContinuousStates", MODES_GET) ||
         !check_state_count(inst, "fmi2GetContinuousStates", x, nx, model_info.n_states,
                            "states")) {
         return fmi2Error;
@@ -780,13 +1013,180 @@ fmi2Status fmi2GetNominalsOfContinuousStates(fmi2Component c, fmi2Real x_nominal
     Instance *inst = (Instance *)c;
     size_t i;
 
-    if (!admit(inst, "fmi2GetNominalsOfContinuousStates", MODES_NOMINALS) ||
+    if (!admit_me(inst, "fmi2GetNominalsOfContinuousStates", MODES_NOMINALS) ||
         !check_state_count(inst, "fmi2GetNominalsOfContinuousStates", x_nominal, nx,
                            model_info.n_states, "nominals")) {
         return fmi2Error;
     }
     for (i = 0; i < nx; i++) {
         x_nominal[i] = 1.0; /* angles and rates are O(1) in SI units */
+    }
+    return fmi2OK;
+}
+
+/* ------------------------------------------------- Co-Simulation: steps */
+
+fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
+                      fmi2Real communicationStepSize,
+                      fmi2Boolean noSetFMUStatePriorToCurrentPoint)
+{
+    Instance *inst = (Instance *)c;
+    const fmi2Real t = currentCommunicationPoint;
+    const fmi2Real h = communicationStepSize;
+    unsigned long n;
+    const char *why;
+
+    (void)noSetFMUStatePriorToCurrentPoint; /* no FMU state get/set: nothing to keep */
+    if (!admit_cs(inst, "fmi2DoStep", MODE_STEP_COMPLETE)) {
+        return fmi2Error;
+    }
+    if (!(h > 0.0 && isfinite(h))) {
+        return fail(inst, "fmi2DoStep", "communicationStepSize must be positive and finite, got %g",
+                    h);
+    }
+    if (!(fabs(t - inst->time) <= TIME_TOLERANCE * fmax(1.0, fabs(inst->time)))) {
+        return fail(inst, "fmi2DoStep",
+                    "currentCommunicationPoint %.17g is not the FMU's time %.17g", t, inst->time);
+    }
+    n = substeps(h, inst->r[model_info.max_step_vr]);
+    if (n == 0) {
+        return fail(inst, "fmi2DoStep", "step %g needs more than %g substeps of %s = %g", h,
+                    MAX_SUBSTEPS, model_info.reals[model_info.max_step_vr].name,
+                    inst->r[model_info.max_step_vr]);
+    }
+    why = integrate(inst, h, n);
+    if (why != NULL) {
+        inst->mode = MODE_STEP_FAILED;
+        return discard(inst, "fmi2DoStep", "step from t = %.17g discarded, FMU left at t: %s",
+                       t, why);
+    }
+    inst->time = t + h;
+    return fmi2OK;
+}
+
+/* fmi2DoStep never returns fmi2Pending, so stepInProgress is never entered
+ * and this call is always illegal (logged as such by admit_cs). */
+fmi2Status fmi2CancelStep(fmi2Component c)
+{
+    return admit_cs((Instance *)c, "fmi2CancelStep", MODE_STEP_IN_PROGRESS) ? fmi2OK : fmi2Error;
+}
+
+/* ------------------------------------------------ Co-Simulation: status */
+
+static int admit_status(Instance *inst, const char *fn, const void *value)
+{
+    if (!admit_cs(inst, fn, MODES_STATUS)) {
+        return 0;
+    }
+    if (value == NULL) {
+        fail(inst, fn, "value is NULL");
+        return 0;
+    }
+    return 1;
+}
+
+fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value)
+{
+    Instance *inst = (Instance *)c;
+
+    if (!admit_status(inst, "fmi2GetStatus", value)) {
+        return fmi2Error;
+    }
+    return discard(inst, "fmi2GetStatus", "status kind %d is not available: fmi2DoStep is "
+                   "synchronous and never returns fmi2Pending", (int)s);
+}
+
+fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value)
+{
+    Instance *inst = (Instance *)c;
+
+    if (!admit_status(inst, "fmi2GetRealStatus", value)) {
+        return fmi2Error;
+    }
+    if (s != fmi2LastSuccessfulTime) {
+        return discard(inst, "fmi2GetRealStatus", "status kind %d is not a Real status", (int)s);
+    }
+    *value = inst->time;
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value)
+{
+    Instance *inst = (Instance *)c;
+
+    if (!admit_status(inst, "fmi2GetIntegerStatus", value)) {
+        return fmi2Error;
+    }
+    return discard(inst, "fmi2GetIntegerStatus", "status kind %d is not an Integer status",
+                   (int)s);
+}
+
+fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value)
+{
+    Instance *inst = (Instance *)c;
+
+    if (!admit_status(inst, "fmi2GetBooleanStatus", value)) {
+        return fmi2Error;
+    }
+    if (s != fmi2Terminated) {
+        return discard(inst, "fmi2GetBooleanStatus", "status kind %d is not a Boolean status",
+                       (int)s);
+    }
+    /* after a discarded step the FMU cannot continue: it wants to terminate */
+    *value = inst->mode == MODE_STEP_FAILED ? fmi2True : fmi2False;
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value)
+{
+    Instance *inst = (Instance *)c;
+
+    if (!admit_status(inst, "fmi2GetStringStatus", value)) {
+        return fmi2Error;
+    }
+    return discard(inst, "fmi2GetStringStatus", "status kind %d is not available: fmi2DoStep "
+                   "is synchronous and never returns fmi2Pending", (int)s);
+}
+
+/* ------------------------- Co-Simulation: input and output derivatives */
+
+/* modelDescription.xml declares canInterpolateInputs="false" and
+ * maxOutputDerivativeOrder="0": only empty requests succeed. */
+fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[],
+                                       size_t nvr, const fmi2Integer order[],
+                                       const fmi2Real value[])
+{
+    Instance *inst = (Instance *)c;
+
+    (void)vr;
+    (void)order;
+    (void)value;
+    if (!admit_cs(inst, "fmi2SetRealInputDerivatives", MODES_INPUT_DERIVATIVES)) {
+        return fmi2Error;
+    }
+    if (nvr > 0) {
+        return fail(inst, "fmi2SetRealInputDerivatives",
+                    "not supported (canInterpolateInputs=\"false\" in modelDescription.xml): "
+                    "inputs are held constant over a step");
+    }
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[],
+                                        size_t nvr, const fmi2Integer order[],
+                                        fmi2Real value[])
+{
+    Instance *inst = (Instance *)c;
+
+    (void)vr;
+    (void)order;
+    (void)value;
+    if (!admit_cs(inst, "fmi2GetRealOutputDerivatives", MODES_OUTPUT_DERIVATIVES)) {
+        return fmi2Error;
+    }
+    if (nvr > 0) {
+        return fail(inst, "fmi2GetRealOutputDerivatives",
+                    "not supported (maxOutputDerivativeOrder=\"0\" in modelDescription.xml)");
     }
     return fmi2OK;
 }

@@ -3,10 +3,14 @@
  * FMI 2.0 glue (fmi2_glue.c).
  *
  * A model keeps all of its real variables in one array r[], indexed by
- * value reference (0 .. n_reals-1).  It describes each variable once in a
- * table so the glue can check value references and causality without
- * knowing anything about the physics.  The glue never interprets values;
- * the model never sees FMI modes, callbacks or memory management.
+ * value reference (0 .. n_reals-1).  Each variable is described once in a
+ * table (name, causality, variability, start value) so the glue can check
+ * value references and causality and set start values without knowing
+ * anything about the physics.  The table and the ModelInfo are generated
+ * by fmu_ctrl/build.py from the same description as modelDescription.xml
+ * (model_description.c); the model source holds the equations only.
+ * The glue never interprets values; the model never sees FMI modes,
+ * callbacks, memory management or the Co-Simulation integrator.
  */
 #ifndef MODEL_API_H
 #define MODEL_API_H
@@ -31,6 +35,7 @@ typedef struct {
     const char *name; /* FMI name, used in log messages */
     ModelCausality causality;
     ModelVariability variability;
+    double start;     /* start value (0 for calculated variables) */
 } ModelRealVariable;
 
 typedef struct {
@@ -42,13 +47,12 @@ typedef struct {
     const unsigned int *state_vrs;      /* value reference of state i */
     const unsigned int *derivative_vrs; /* value reference of der(state i) */
     size_t n_event_indicators;
+    int co_simulation;                  /* nonzero: modelDescription.xml declares <CoSimulation> */
+    unsigned int max_step_vr;           /* Co-Simulation: Real parameter bounding the RK4 step */
 } ModelInfo;
 
 /* The one description of the model linked into the FMU. */
 extern const ModelInfo model_info;
-
-/* Write the start value of every variable (parameters, inputs, ...). */
-void model_set_defaults(double *r);
 
 /* Set the continuous states from their initial-value parameters. */
 void model_initialize(double *r);
