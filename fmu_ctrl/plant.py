@@ -12,6 +12,7 @@ own last log message.
 
 import difflib
 import hashlib
+import itertools
 import shutil
 import tempfile
 from collections.abc import Iterable, Sequence
@@ -23,7 +24,7 @@ from typing import Any
 
 import numpy as np
 from fmpy import extract, read_model_description
-from fmpy.fmi1 import FMICallException
+from fmpy.fmi1 import FMICallException, printLogMessage
 from fmpy.fmi2 import (
     FMU2Model,
     FMU2Slave,
@@ -44,6 +45,31 @@ Vector = np.ndarray
 LOG_LINES_KEPT = 20
 PLATFORM = "linux64"
 MEASURED_CAUSALITIES = ("output", "local")
+
+
+LOG_SINKS: dict[int, list[str]] = {}
+_LOG_KEYS = itertools.count(1)
+
+
+def route_log_message(
+    environment: int | None, name: bytes, status: int, category: bytes, message: bytes
+) -> None:
+    """Append an FMU's log message to its plant's log; others go to fmpy's printer.
+
+    fmpy's variadic-formatting proxy holds one logger for the whole process, so
+    every instance's messages arrive here and the component environment (a key
+    set per plant) says whose they are.
+    """
+    sink = LOG_SINKS.get(environment or 0)
+    if sink is None:
+        printLogMessage(environment, name, status, category, message)
+        return
+    text = message.decode("utf-8", "replace") if message else ""
+    sink.append(f"[{category.decode('utf-8', 'replace') if category else ''}] {text}")
+    del sink[:-LOG_LINES_KEPT]
+
+
+SHARED_LOGGER = fmi2CallbackLoggerTYPE(route_log_message)
 
 
 @dataclass(frozen=True)
@@ -365,19 +391,19 @@ class PlantFMU:
         self._call("fmi2ExitInitializationMode", fmu.exitInitializationMode)
 
     def _make_callbacks(self) -> fmi2CallbackFunctions:
-        """Callbacks whose logger keeps the FMU's last messages for error reports."""
+        """Callbacks whose logger keeps this instance's messages for error reports."""
         from fmpy import calloc, free
         from fmpy.logging import addLoggerProxy
 
-        def logger(_env: Any, _name: bytes, status: int, category: bytes, message: bytes) -> None:
-            text = message.decode("utf-8", "replace") if message else ""
-            self.log.append(f"[{category.decode('utf-8', 'replace')}] {text}")
-            del self.log[:-LOG_LINES_KEPT]
-
         callbacks = fmi2CallbackFunctions()
-        callbacks.logger = fmi2CallbackLoggerTYPE(logger)
+        callbacks.logger = SHARED_LOGGER
         callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        self._log_key = next(_LOG_KEYS)
+        LOG_SINKS[self._log_key] = self.log
+        callbacks.componentEnvironment = self._log_key
+        # fmpy's proxy formats the variadic message, then calls the one logger it
+        # keeps in a C global: SHARED_LOGGER, which never dies and routes by key.
         addLoggerProxy(byref(callbacks))
         return callbacks
 
@@ -436,6 +462,7 @@ class PlantFMU:
                     fmu.freeLibrary()
             except Exception:
                 pass
+        LOG_SINKS.pop(getattr(self, "_log_key", None), None)
         if self._unzipdir is not None:
             shutil.rmtree(self._unzipdir, ignore_errors=True)
             self._unzipdir = None
