@@ -58,16 +58,59 @@ def test_one_kilohertz_diverges_with_a_clear_message(tmp_path, capsys, plant_fmu
     assert "fmu-ctrl: diverged: " in capsys.readouterr().err
 
 
-def test_five_kilohertz_matches_the_continuous_run(tmp_path, continuous_4s):
+@pytest.fixture(scope="module")
+def sampled_me_4s(tmp_path_factory, plant_fmu_path):
+    """The paper at h = 0.2 ms, model exchange (dopri5 between samples), first 4 s."""
+    tmp = tmp_path_factory.mktemp("me")
+    path = scenario(tmp, "me", {"period": 0.0002, "stop_time": 4.0}, interface="model_exchange")
+    return run(path, tmp / "out")
+
+
+@pytest.fixture(scope="module")
+def sampled_cs_20s(tmp_path_factory, plant_fmu_path):
+    """The paper at h = 0.2 ms, co-simulation (the FMU's RK4 in doStep), 20 s."""
+    tmp = tmp_path_factory.mktemp("cs")
+    path = scenario(tmp, "cs", {"period": 0.0002, "stop_time": 20.0}, interface="co_simulation")
+    return run(path, tmp / "out")
+
+
+def test_five_kilohertz_matches_the_continuous_run(sampled_me_4s, continuous_4s):
     """At h = 0.2 ms the sampled loop follows the continuous one (first 4 s, model exchange)."""
-    path = scenario(tmp_path, "h02ms", {"period": 0.0002, "stop_time": 4.0})
-    status, summary, r = run(path, tmp_path / "out")
+    status, summary, r = sampled_me_4s
     assert status == 0 and summary["status"] == "ok"
     assert summary["solver_stats"]["control_steps"] == 20000
     c = continuous_4s
     assert r["time"] == pytest.approx(c["time"])
     assert_follows(r, c, transient=0.5, settled=0.01)
     assert r["zeta"][-1] == pytest.approx(c["zeta"][-1], abs=0.3)
+
+
+def test_sampled_model_exchange_and_co_simulation_agree(sampled_me_4s, sampled_cs_20s):
+    """Same sampled loop, two ways of advancing the plant: dopri5 on ME vs RK4 inside doStep.
+
+    Both integrate the held-input arm to ~1e-9 rad per period; the loop amplifies
+    such differences ~100-fold in the adaptation transient, hence 1e-5 rad.
+    """
+    _, _, me = sampled_me_4s
+    status, summary, cs = sampled_cs_20s
+    assert status == 0 and summary["solver_stats"]["do_step_calls"] == 100000
+    k = len(me["time"])
+    for j in (1, 2):
+        assert np.max(np.abs(cs[f"q[{j}]"][:k] - me[f"q[{j}]"])) < 1e-5
+        assert np.max(np.abs(cs[f"u[{j}]"][:k] - me[f"u[{j}]"])) < 1e-2
+
+
+def test_sampled_co_simulation_tracks_like_the_continuous_paper_run(sampled_cs_20s, tmp_path):
+    status, summary, cs = sampled_cs_20s
+    assert main(["simulate", str(PAPER), "--out", str(tmp_path), "--quiet"]) == 0
+    c = run_results(tmp_path)
+    last5 = cs["time"] >= 15.0
+    for j in (1, 2):
+        assert np.max(np.abs(cs[f"e[{j}]"][last5])) < 0.1
+        assert abs(cs[f"e[{j}]"][-1]) < 0.01
+        # Forward Euler's O(h) error: 3 mrad from the continuous run from t = 15 s on.
+        assert np.max(np.abs(cs[f"q[{j}]"][last5] - c[f"q[{j}]"][last5])) < 0.01
+    assert summary["nussbaum"]["final_zeta"] == pytest.approx(16.75, abs=0.5)
 
 
 def assert_follows(r: dict, c: dict, transient: float, settled: float) -> None:

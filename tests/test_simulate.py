@@ -166,3 +166,18 @@ def test_build_plant_writes_a_usable_fmu(tmp_path, capsys):
     description = read_model_description(str(target))
     assert description.modelName == "TwoLinkArm"
     assert f"wrote {target}" in capsys.readouterr().out
+
+
+def test_three_link_arm_runs_the_same_controller(tmp_path, plant_fmu_path):
+    """Nothing assumes two joints: the paper's controller on the built-in three-link arm."""
+    path = SCENARIOS / "three_link.json"
+    assert main(["simulate", str(path), "--out", str(tmp_path), "--quiet"]) == 0
+    r = read_results(tmp_path)
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["fmu"]["model_name"] == "ThreeLinkArm"
+    assert len(summary["metrics"]["max_abs_e_last_quarter"]) == 3
+    last5 = r["time"] >= 15.0
+    for joint in (1, 2, 3):
+        assert np.max(np.abs(r[f"e[{joint}]"][last5])) < 0.1
+        assert abs(r[f"e[{joint}]"][-1]) < 0.01
+    assert "u[3]" in r and "tau[3]" in r and "Psi[3]" in r
