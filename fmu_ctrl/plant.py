@@ -193,7 +193,12 @@ def chosen_interface(
 
 
 def variable_by_name(
-    description: ModelDescription, name: str, causalities: Iterable[str], role: str, path: Path
+    description: ModelDescription,
+    name: str,
+    causalities: Iterable[str],
+    role: str,
+    path: Path,
+    types: tuple[str, ...] = ("Real",),
 ) -> ScalarVariable:
     """Find a Real variable by name and check its causality.
 
@@ -209,6 +214,8 @@ def variable_by_name(
         The scenario field that names it (``"plant.inputs[0]"``...), for messages.
     path : Path
         FMU file, for messages.
+    types : tuple of str, optional
+        FMI types the role allows.
 
     Returns
     -------
@@ -226,9 +233,11 @@ def variable_by_name(
         fitting = [n for n, v in variables.items() if v.causality in allowed]
         close = difflib.get_close_matches(name, fitting, n=4, cutoff=0.4)
         hint = f"; close: {', '.join(close)}" if close else ""
+        if role.startswith("plant.velocities"):
+            hint += "; for an FMU without velocity outputs give plant.velocity_estimator"
         raise FmuError(f"{path}: {role}: no variable {name!r}{hint}")
-    if variable.type != "Real":
-        raise FmuError(f"{path}: {role}: {name!r} is {variable.type}, not Real")
+    if variable.type not in types:
+        raise FmuError(f"{path}: {role}: {name!r} is {variable.type}, not {' or '.join(types)}")
     if variable.causality not in allowed:
         raise FmuError(
             f"{path}: {role}: {name!r} has causality {variable.causality}, "
@@ -322,9 +331,7 @@ class PlantFMU:
             for i in range(len(getattr(config, key)))
         ]
         self._vr_y = self._value_references(measured, MEASURED_CAUSALITIES, fields)
-        parameters = tuple(Signal(name) for name in config.parameters)
-        self._vr_par = self._value_references(parameters, ("parameter",), "plant.parameters")
-        self._par = np.array(list(config.parameters.values()), dtype=float)
+        self._parameters = self._typed_parameters(config)
         self._u_scale = np.array([s.scale for s in config.inputs])
         self._y_scale = np.array([s.scale for s in measured])
         self._u = np.zeros(n)
@@ -332,6 +339,26 @@ class PlantFMU:
         self._y = np.zeros(len(measured))
         self._p_u = self._u.ctypes.data_as(POINTER(c_double))
         self._p_y = self._y_raw.ctypes.data_as(POINTER(c_double))
+
+    def _typed_parameters(self, config: PlantConfig) -> dict[str, tuple[list[int], list]]:
+        """Return the parameter start values grouped by the fmpy setter their type needs."""
+        groups: dict[str, tuple[list[int], list]] = {
+            "setReal": ([], []),
+            "setInteger": ([], []),
+            "setBoolean": ([], []),
+        }
+        setter = {"Real": "setReal", "Integer": "setInteger", "Boolean": "setBoolean"}
+        for name, value in config.parameters.items():
+            where = f"plant.parameters.{name}"
+            v = variable_by_name(
+                self.description, name, ("parameter",), where, self.path, tuple(setter)
+            )
+            if v.type != "Real" and value != int(value):
+                raise FmuError(f"{self.path}: {where}: {name!r} is {v.type}, got {value:g}")
+            converted = {"Real": float, "Integer": int, "Boolean": bool}[v.type](value)
+            groups[setter[v.type]][0].append(v.valueReference)
+            groups[setter[v.type]][1].append(converted)
+        return groups
 
     def _value_references(
         self, signals: Sequence[Signal], causalities: tuple[str, ...], field: str | list[str]
@@ -380,12 +407,9 @@ class PlantFMU:
         self._fmu = fmu
         self._call("fmi2Instantiate", lambda: fmu.instantiate(callbacks=self._callbacks))
         self._c = fmu.component
-        if len(self._par):
-            pointer = self._par.ctypes.data_as(POINTER(c_double))
-            self._call(
-                "fmi2SetReal",
-                lambda: fmu.fmi2SetReal(self._c, self._vr_par, len(self._par), pointer),
-            )
+        for setter, (refs, values) in self._parameters.items():
+            if refs:
+                self._call(setter, lambda s=setter, r=refs, v=values: getattr(fmu, s)(r, v))
         self._call("fmi2SetupExperiment", lambda: fmu.setupExperiment(startTime=0.0))
         self._call("fmi2EnterInitializationMode", fmu.enterInitializationMode)
         self._call("fmi2ExitInitializationMode", fmu.exitInitializationMode)
