@@ -109,7 +109,7 @@ def test_inspect_prints_the_interface_and_a_usable_plant_block(tmp_path, capsys,
     assert "interfaces   model exchange, co-simulation" in out
     assert "states       4: q[1], q[2], qd[1], qd[2]" in out
     assert "kappa[2,1]" in out and "N.m" in out
-    block = json.loads(out[out.index("{\n  \"plant\"") :])["plant"]
+    block = json.loads(out[out.index('{\n  "plant"') :])["plant"]
     assert block["inputs"] == ["u[1]", "u[2]"]
     assert block["positions"] == ["q[1]", "q[2]"]
     assert block["velocities"] == ["qd[1]", "qd[2]"]
