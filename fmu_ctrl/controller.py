@@ -7,15 +7,18 @@ integrates that derivative (continuous mode) or steps it (sampled mode).
 Controller state ``xi = [integral of e (n), psi_hat (n_p), zeta (1)]``.
 """
 
+import math
 from dataclasses import dataclass
+from operator import mul, sub
 
 import numpy as np
 from numpy.typing import NDArray
 
-from fmu_ctrl.nussbaum import NussbaumFunction
+from fmu_ctrl.nussbaum import NussbaumFunction, scalar_nussbaum
 from fmu_ctrl.rbf import RBFNetwork
 
 Vector = NDArray[np.float64]
+Floats = list[float]  # what the hot path computes on
 
 
 @dataclass(frozen=True)
@@ -115,6 +118,7 @@ class NussbaumPID:
         self._integral = slice(0, n)
         self._weights = slice(n, n + rbf.nodes)
         self._zeta = n + rbf.nodes
+        self._scalar_nussbaum = scalar_nussbaum(nussbaum)
 
     @property
     def state_size(self) -> int:
@@ -132,10 +136,64 @@ class NussbaumPID:
         xi[self._zeta] = self.initial_zeta
         return xi
 
+    def evaluate(
+        self, xi: Floats, q: Floats, qd: Floats, q_ref: Floats, qd_ref: Floats
+    ) -> tuple[Floats, Floats]:
+        """Return the command u and d(xi)/dt on Python floats: the hot path of every mode.
+
+        The equations of :meth:`command_and_derivative` (DESIGN.md section 2) on
+        lists: for a few joints and a few tens of nodes a numpy call (about a
+        microsecond each) costs more than the arithmetic it does.
+
+        Parameters
+        ----------
+        xi : list of float, length state_size
+            Controller state.
+        q, qd : list of float, length n
+            Measured joint positions and velocities.
+        q_ref, qd_ref : list of float, length n
+            Desired joint positions and velocities.
+
+        Returns
+        -------
+        u : list of float, length n
+            Command to the plant.
+        dxi : list of float, length state_size
+            Time derivative of the controller state.
+        """
+        return self._evaluate(xi, q, qd, q_ref, qd_ref)[:2]
+
+    def _evaluate(
+        self, xi: Floats, q: Floats, qd: Floats, q_ref: Floats, qd_ref: Floats
+    ) -> tuple[Floats, Floats, Floats, Floats, Floats, float, float]:
+        """Return u, d(xi)/dt, e, e_dot, Psi, kappa_Delta and N(zeta) (see :meth:`evaluate`)."""
+        g = self.gains
+        n, zeta = self.joints, self._zeta
+        two_gamma, gamma_sq = 2.0 * g.gamma, g.gamma * g.gamma
+        # map over operator functions: no per-element bytecode, unlike a comprehension.
+        e = list(map(sub, q_ref, q))
+        e_dot = list(map(sub, qd_ref, qd))
+        psi = [two_gamma * a + gamma_sq * b + c for a, b, c in zip(e, xi[:n], e_dot, strict=True)]
+        phi = self.rbf.activations_floats(e + e_dot + list(q) + psi)
+        psi_hat = xi[n:zeta]
+        kappa_delta = -(g.alpha * sum(map(mul, psi_hat, phi)))
+        gain = g.k_delta + kappa_delta
+        psi_sq = sum(map(mul, psi, psi))
+        n_zeta = self._scalar_nussbaum(xi[zeta])
+        factor = -gain * n_zeta
+        drive, leak, rate = g.alpha * psi_sq, g.sigma, -g.adaptation_gain
+        d_psi_hat = [rate * (drive * p + leak * w) for p, w in zip(phi, psi_hat, strict=True)]
+        u = [factor * p for p in psi]
+        return u, e + d_psi_hat + [gain * psi_sq], e, e_dot, psi, kappa_delta, n_zeta
+
     def command_and_derivative(
         self, xi: Vector, q: Vector, qd: Vector, q_ref: Vector, qd_ref: Vector
     ) -> tuple[Vector, Vector]:
-        """Return the command u and d(xi)/dt: the hot path of every mode.
+        """Return the command u and d(xi)/dt, vectorised: the reference form of :meth:`evaluate`.
+
+        The equations written once more with numpy, as DESIGN.md section 2
+        states them; the tests hold :meth:`evaluate` to it and the pure-numpy
+        benchmark loop uses it.
 
         Parameters
         ----------
@@ -169,44 +227,51 @@ class NussbaumPID:
         return u, dxi
 
     def terms(
-        self, xi: Vector, q: Vector, qd: Vector, q_ref: Vector, qd_ref: Vector
+        self,
+        xi: Vector | Floats,
+        q: Vector | Floats,
+        qd: Vector | Floats,
+        q_ref: Vector | Floats,
+        qd_ref: Vector | Floats,
     ) -> ControlTerms:
-        """Return every term of one evaluation (slower than the hot path; for recording).
+        """Return every term of one evaluation, for recording.
+
+        The same computation as :meth:`evaluate`, so what is recorded is what
+        the master applies.
 
         Parameters
         ----------
-        xi, q, qd, q_ref, qd_ref : ndarray
-            As for :meth:`command_and_derivative`.
+        xi, q, qd, q_ref, qd_ref : ndarray or list of float
+            As for :meth:`evaluate`.
 
         Returns
         -------
         ControlTerms
         """
         g = self.gains
-        e = q_ref - q
-        e_dot = qd_ref - qd
-        integral = xi[self._integral]
-        psi_hat = xi[self._weights]
-        zeta = float(xi[self._zeta])
-        psi = 2.0 * g.gamma * e + g.gamma * g.gamma * integral + e_dot
-        phi = self.rbf.activations(np.concatenate((e, e_dot, q, psi)))
-        kappa_delta = float(-g.alpha * (psi_hat @ phi))
+        xi, q, qd, q_ref, qd_ref = (as_floats(v) for v in (xi, q, qd, q_ref, qd_ref))
+        u, dxi, e, e_dot, psi, kappa_delta, n_zeta = self._evaluate(xi, q, qd, q_ref, qd_ref)
         gain = g.k_delta + kappa_delta
-        n_zeta = float(self.nussbaum(zeta))
         factor = -gain * n_zeta
-        _, dxi = self.command_and_derivative(xi, q, qd, q_ref, qd_ref)
+        two_gamma_factor, gamma_sq_factor = factor * 2.0 * g.gamma, factor * g.gamma * g.gamma
+        psi_hat = xi[self._weights]
         return ControlTerms(
-            e=e,
-            e_dot=e_dot,
-            psi=psi,
-            u=factor * psi,
-            u_p=factor * 2.0 * g.gamma * e,
-            u_i=factor * g.gamma * g.gamma * integral,
-            u_d=factor * e_dot,
+            e=np.array(e),
+            e_dot=np.array(e_dot),
+            psi=np.array(psi),
+            u=np.array(u),
+            u_p=np.array([two_gamma_factor * v for v in e]),
+            u_i=np.array([gamma_sq_factor * v for v in xi[self._integral]]),
+            u_d=np.array([factor * v for v in e_dot]),
             kappa_delta=kappa_delta,
-            zeta=zeta,
+            zeta=xi[self._zeta],
             nussbaum=n_zeta,
             effective_gain=gain * abs(n_zeta),
-            psi_hat_norm=float(np.linalg.norm(psi_hat)),
-            state_derivative=dxi,
+            psi_hat_norm=math.sqrt(sum(map(mul, psi_hat, psi_hat))),
+            state_derivative=np.array(dxi),
         )
+
+
+def as_floats(values: Vector | Floats) -> Floats:
+    """Return a vector as a list of Python floats, what :meth:`NussbaumPID.evaluate` takes."""
+    return values.tolist() if isinstance(values, np.ndarray) else [float(v) for v in values]

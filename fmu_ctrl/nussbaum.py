@@ -6,12 +6,14 @@ unknown control direction.  Each entry of :data:`NUSSBAUM_FUNCTIONS` is a
 plain function of a scalar or an array; scenarios refer to them by name.
 """
 
+import math
 from collections.abc import Callable
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 NussbaumFunction = Callable[[ArrayLike], NDArray[np.float64] | float]
+ScalarNussbaum = Callable[[float], float]
 
 
 def zeta2_cos(zeta: ArrayLike) -> NDArray[np.float64] | float:
@@ -70,6 +72,35 @@ NUSSBAUM_FUNCTIONS: dict[str, NussbaumFunction] = {
     "exp_cos": exp_cos,
     "zeta_cos_sqrt": zeta_cos_sqrt,
 }
+
+
+# Scalar twins for the controller's hot path: the same operations on Python floats
+# (a numpy call on a 0-d array costs ~1 us).  math's cos and sqrt are correctly
+# rounded or nearly so, as numpy's are; the tests hold each twin to its array form.
+SCALAR_TWINS: dict[NussbaumFunction, ScalarNussbaum] = {
+    zeta2_cos: lambda z: z * z * math.cos(z),
+    exp_cos: lambda z: math.exp(0.5 * z * z) * (z * z + 2.0) * math.sin(z),
+    zeta_cos_sqrt: lambda z: z * math.cos(math.sqrt(abs(z))),
+}
+
+
+def scalar_nussbaum(function: NussbaumFunction) -> ScalarNussbaum:
+    """Return N(zeta) as a function of one float, as fast as it can be without changing it.
+
+    Parameters
+    ----------
+    function : callable
+        A Nussbaum function of arrays, e.g. one of :data:`NUSSBAUM_FUNCTIONS`.
+
+    Returns
+    -------
+    callable
+        Its scalar twin when it has one, else ``float(function(zeta))``.
+    """
+    twin = SCALAR_TWINS.get(function)
+    if twin is not None:
+        return twin
+    return lambda z: float(function(z))
 
 
 def nussbaum_function(name: str) -> NussbaumFunction:

@@ -1,6 +1,9 @@
 """The radial-basis-function network phi(x) of the adaptive gain."""
 
+import math
 from dataclasses import dataclass
+from functools import cached_property
+from operator import mul
 
 import numpy as np
 from numpy.typing import NDArray
@@ -66,3 +69,35 @@ class RBFNetwork:
         c = self.centres
         sq_dist = x @ x - 2.0 * c * x.sum() + x.size * c * c
         return np.exp(-0.5 / (self.width * self.width) * sq_dist)
+
+    @cached_property
+    def _float_centres(self) -> tuple[tuple[float, float], ...]:
+        """(2 c_j, c_j**2) per node as Python floats, for :meth:`activations_floats`."""
+        return tuple((2.0 * c, c * c) for c in self.centres.tolist())
+
+    def activations_floats(self, x: list[float]) -> list[float]:
+        """Return phi(x) on Python floats: the controller's hot path.
+
+        The same formula as :meth:`activations`; for the few tens of nodes of a
+        controller, a loop over floats beats numpy, whose every call costs about
+        a microsecond.  Sums run left to right (numpy's dot and sum group
+        differently), so the two agree to rounding, not bit for bit.
+
+        Parameters
+        ----------
+        x : list of float
+            Network input, m entries.
+
+        Returns
+        -------
+        list of float
+            Node activations, n_p entries.
+        """
+        sum_sq = sum(map(mul, x, x))
+        total = sum(x)
+        m = len(x)
+        scale = -0.5 / (self.width * self.width)
+        exp = math.exp
+        return [
+            exp(scale * (sum_sq - two_c * total + m * c_sq)) for two_c, c_sq in self._float_centres
+        ]

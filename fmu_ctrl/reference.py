@@ -1,6 +1,8 @@
 """Desired joint trajectories q_d(t) with their first and second derivatives."""
 
+import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -48,6 +50,36 @@ class SinusoidReference:
         c, s = np.cos(arg), np.sin(arg)
         a = self.amplitude
         return self.offset + a * c, -a * w * s, -a * w * w * c
+
+    @cached_property
+    def _per_joint(self) -> tuple[tuple[float, float, float, float, float], ...]:
+        """(omega, phase, offset, amplitude, -amplitude * omega) per joint, as floats."""
+        a, w = self.amplitude.tolist(), self.angular_frequency.tolist()
+        p, o = self.phase.tolist(), self.offset.tolist()
+        return tuple((wi, pi, oi, ai, -ai * wi) for ai, wi, pi, oi in zip(a, w, p, o, strict=True))
+
+    def evaluate_floats(self, t: float) -> tuple[list[float], list[float]]:
+        """Return q_d and dq_d/dt at one time as lists: the hot path of the master.
+
+        The same operations as :meth:`evaluate`, on Python floats (math's cos
+        and sin round as numpy's float64 loops do), without the acceleration.
+
+        Parameters
+        ----------
+        t : float
+            Time in s.
+
+        Returns
+        -------
+        tuple of list of float
+            Position and velocity references, n each.
+        """
+        q_ref, qd_ref = [], []
+        for w, phase, offset, a, minus_aw in self._per_joint:
+            arg = w * t + phase
+            q_ref.append(offset + a * math.cos(arg))
+            qd_ref.append(minus_aw * math.sin(arg))
+        return q_ref, qd_ref
 
     def positions(self, t: ArrayLike) -> NDArray[np.float64]:
         """Return q_d at many times.
