@@ -17,7 +17,7 @@ a co-simulation FMU stepped by ``substeps`` calls of fmi2DoStep.
 
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -132,12 +132,12 @@ def column_names(joints: int, with_torques: bool) -> list[str]:
 
 def results_row(
     t: float,
-    q_ref: np.ndarray,
-    q: np.ndarray,
-    qd_ref: np.ndarray,
-    qd: np.ndarray,
+    q_ref: Sequence[float],
+    q: Sequence[float],
+    qd_ref: Sequence[float],
+    qd: Sequence[float],
     terms: ControlTerms,
-    tau: np.ndarray | None,
+    tau: Sequence[float] | None,
 ) -> list[float]:
     """Return one results row in the order of :func:`column_names`."""
     row = [t, *q_ref, *q, *qd_ref, *qd, *terms.e, *terms.psi, *terms.u]
@@ -213,7 +213,6 @@ class ClosedLoop:
         self.nx = plant.state_count
         self.nc = controller.state_size
         self.filter = FilteredDerivative(estimator.cutoff_hz) if estimator else None
-        self._dy = np.empty(self.nx + self.nc + (self.n if self.filter else 0))
 
     def initial_state(self) -> np.ndarray:
         """Return y(0): the FMU's initial states, the controller's, the filter's at rest."""
@@ -224,66 +223,65 @@ class ClosedLoop:
             parts.append(self.filter.initial_state(q0))
         return np.concatenate(parts)
 
-    def measure(self, t: float, y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Return q, q_dot (measured or filtered) and the raw measurement vector at (t, y)."""
+    def measure(self, t: float, y: np.ndarray) -> tuple[list[float], list[float]]:
+        """Return q and q_dot (measured or filtered) at (t, y)."""
         n, nx = self.n, self.nx
         measured = self.plant.evaluate_outputs(t, y[:nx])
         q = measured[:n]
         if self.filter is None:
-            return q, measured[n : 2 * n], measured
-        return q, self.filter.velocity(q, y[nx + self.nc :]), measured
+            return q, measured[n : 2 * n]
+        return q, self.filter.velocity(np.array(q), y[nx + self.nc :]).tolist()
 
     def derivative(self, t: float, y: np.ndarray) -> np.ndarray:
-        """Return dy/dt: the right-hand side handed to the solver."""
+        """Return dy/dt: the right-hand side handed to the solver.
+
+        The hot path of continuous mode: values travel as lists of floats
+        (see :meth:`NussbaumPID.evaluate`) and become one new array at the end,
+        which the solver may keep.
+        """
         nx, nc = self.nx, self.nc
-        q, qd, _ = self.measure(t, y)
-        q_ref, qd_ref, _ = self.reference.evaluate(t)
-        u, dxi = self.controller.command_and_derivative(y[nx : nx + nc], q, qd, q_ref, qd_ref)
-        dy = self._dy.copy()
-        dy[nx : nx + nc] = dxi
+        q, qd = self.measure(t, y)
+        q_ref, qd_ref = self.reference.evaluate_floats(t)
+        u, dxi = self.controller.evaluate(y[nx : nx + nc].tolist(), q, qd, q_ref, qd_ref)
+        dy = self.plant.derivatives(u) + dxi
         if self.filter is not None:
-            dy[nx + nc :] = qd
-        dy[:nx] = self.plant.derivatives(u)
-        return dy
+            dy += qd
+        return np.array(dy)
 
     def sample(self, t: float, y: np.ndarray) -> list[float]:
         """Return one results row (see :func:`column_names`) at state y."""
         nx, nc, n = self.nx, self.nc, self.n
-        q, qd, _ = self.measure(t, y)
-        q, qd = q.copy(), qd.copy()
-        q_ref, qd_ref, _ = self.reference.evaluate(t)
+        q, qd = self.measure(t, y)
+        q_ref, qd_ref = self.reference.evaluate_floats(t)
         terms = self.controller.terms(y[nx : nx + nc], q, qd, q_ref, qd_ref)
         self.plant.derivatives(terms.u)
         tau = None
         if self.plant.has_torques:
             offset = n if self.filter is not None else 2 * n
-            tau = self.plant.read_outputs()[offset : offset + n].copy()
+            tau = self.plant.read_outputs()[offset : offset + n]
         return results_row(t, q_ref, q, qd_ref, qd, terms, tau)
 
 
 def limit_violation(row: list[float], names: list[str], limits: Limits, n: int) -> str:
     """Return why a results row breaks the divergence limits, or ``""``."""
-    values = np.asarray(row)
-    if not np.all(np.isfinite(values)):
-        bad = names[int(np.argmin(np.isfinite(values)))]
-        return f"non-finite value in {bad}"
-    q = values[1 + n : 1 + 2 * n]
-    u = values[1 + 6 * n : 1 + 7 * n]
-    zeta = values[names.index("zeta")]
-    if np.max(np.abs(q)) > limits.max_abs_q:
+    finite = list(map(math.isfinite, row))  # on floats: a row is a few tens of values
+    if not all(finite):
+        return f"non-finite value in {names[finite.index(False)]}"
+    if max(map(abs, row[1 + n : 1 + 2 * n])) > limits.max_abs_q:
         return f"|q| exceeded {limits.max_abs_q:g} rad"
-    if np.max(np.abs(u)) > limits.max_abs_u:
+    if max(map(abs, row[1 + 6 * n : 1 + 7 * n])) > limits.max_abs_u:
         return f"|u| exceeded {limits.max_abs_u:g}"
-    if abs(zeta) > limits.max_zeta:
+    if abs(row[names.index("zeta")]) > limits.max_zeta:
         return f"|zeta| exceeded {limits.max_zeta:g}"
     return ""
 
 
-def command_violation(u: np.ndarray, xi: np.ndarray, limits: Limits) -> str:
+def command_violation(u: Sequence[float], xi: Sequence[float], limits: Limits) -> str:
     """Return why a control step breaks the |u| or zeta limit, or ``""`` (cheap: every step)."""
-    if not float(np.max(np.abs(u))) <= limits.max_abs_u:  # also catches NaN
-        return f"|u| exceeded {limits.max_abs_u:g}"
-    if not abs(float(xi[-1])) <= limits.max_zeta:
+    bound = limits.max_abs_u
+    if not all(-bound <= v <= bound for v in u):  # a NaN fails both comparisons
+        return f"|u| exceeded {bound:g}"
+    if not abs(xi[-1]) <= limits.max_zeta:
         return f"|zeta| exceeded {limits.max_zeta:g}"
     return ""
 
@@ -455,12 +453,12 @@ class SampledPlant:
                 "dopri5", rtol=rtol, atol=atol, nsteps=10_000, first_step=period
             )  # first_step: skip dopri5's initial-step estimate, it costs two evaluations
 
-    def _plant_derivative(self, t: float, x: np.ndarray) -> np.ndarray:
+    def _plant_derivative(self, t: float, x: np.ndarray) -> list[float]:
         self.rhs_evaluations += 1
         self.plant.set_time_and_states(t, x)
-        return self.plant.state_derivatives().copy()
+        return self.plant.state_derivatives()
 
-    def apply(self, u: np.ndarray) -> None:
+    def apply(self, u: Sequence[float]) -> None:
         """Set the command that is held over the next period."""
         self.plant.set_inputs(u)
 
@@ -536,22 +534,26 @@ def run_sampled(
     stepper: SampledPlant | None = None
     try:
         stepper = SampledPlant(plant, h, sim.substeps, sim.rtol, sim.atol)
-        xi = controller.initial_state()
+        # The loop computes on lists of floats, as the controller's hot path does.
+        xi = controller.initial_state().tolist()
         measured = plant.read_outputs()
         if estimator is not None:
-            estimator.reset(measured[:n])
+            estimator.reset(np.array(measured[:n]))
         for k in range(total + 1):
             t = k * h
             measured = plant.read_outputs()
-            q = measured[:n].copy()
-            if not math.isfinite(float(q.sum())):
+            q = measured[:n]
+            if not math.isfinite(sum(q)):
                 message = "non-finite position"
                 break
-            qd = estimator.update(q) if estimator is not None else measured[n : 2 * n].copy()
-            q_ref, qd_ref, _ = reference.evaluate(t)
+            if estimator is not None:
+                qd = estimator.update(np.array(q)).tolist()
+            else:
+                qd = measured[n : 2 * n]
+            q_ref, qd_ref = reference.evaluate_floats(t)
             if k % record_every == 0:
                 terms = controller.terms(xi, q, qd, q_ref, qd_ref)
-                u, dxi = terms.u, terms.state_derivative
+                u, dxi = terms.u.tolist(), terms.state_derivative.tolist()
                 stepper.apply(u)
                 tau = (
                     plant.read_outputs()[tau_offset : tau_offset + n] if plant.has_torques else None
@@ -560,12 +562,12 @@ def run_sampled(
                 if message:
                     break
             else:
-                u, dxi = controller.command_and_derivative(xi, q, qd, q_ref, qd_ref)
+                u, dxi = controller.evaluate(xi, q, qd, q_ref, qd_ref)
                 stepper.apply(u)
             message = command_violation(u, xi, sim.limits)
             if message or k == total:
                 break
-            xi = xi + h * dxi  # forward Euler: the controller as it would run on a target
+            xi = [a + h * b for a, b in zip(xi, dxi, strict=True)]  # forward Euler, as on a target
             stepper.advance(t)
             if k % CHECK_EVERY == 0:
                 message = wall_time_exceeded(started, sim.limits)

@@ -4,8 +4,11 @@
 FMU, check it against the scenario's mapping before anything is
 instantiated (the preflight), map the variable names to value references
 once, and expose the few calls a master needs on its hot path over buffers
-allocated once.  Scale factors of the mapping are applied here, so the
-master sees radians and the controller's units.  Every FMI call goes through
+allocated once: value-reference arrays and ctypes buffers made at set-up,
+handed to fmpy's fmi2 functions as they are, values in and out as lists of
+floats (what the master and the controller compute on).  Scale factors of
+the mapping are applied here, so the master sees radians and the
+controller's units.  Every FMI call goes through
 fmpy; a failing call becomes a :class:`SimulationError` that quotes the FMU's
 own last log message.
 """
@@ -16,7 +19,7 @@ import itertools
 import shutil
 import tempfile
 from collections.abc import Iterable, Sequence
-from ctypes import POINTER, byref, c_double
+from ctypes import POINTER, byref, c_double, c_size_t
 from dataclasses import dataclass
 from pathlib import Path
 from types import TracebackType
@@ -332,13 +335,15 @@ class PlantFMU:
         ]
         self._vr_y = self._value_references(measured, MEASURED_CAUSALITIES, fields)
         self._parameters = self._typed_parameters(config)
-        self._u_scale = np.array([s.scale for s in config.inputs])
-        self._y_scale = np.array([s.scale for s in measured])
-        self._u = np.zeros(n)
-        self._y_raw = np.zeros(len(measured))
-        self._y = np.zeros(len(measured))
-        self._p_u = self._u.ctypes.data_as(POINTER(c_double))
-        self._p_y = self._y_raw.ctypes.data_as(POINTER(c_double))
+        self._u_scale = [s.scale for s in config.inputs]
+        self._y_scale = [s.scale for s in measured]
+        # Multiplying by 1.0 changes nothing, so unit scales (the usual case) are skipped.
+        self._scale_u = any(scale != 1.0 for scale in self._u_scale)
+        self._scale_y = any(scale != 1.0 for scale in self._y_scale)
+        # ctypes arrays, passed to fmpy as they are: a slice of one is a list of floats.
+        self._u = (c_double * n)()
+        self._y = (c_double * len(measured))()
+        self._n_u, self._n_y = c_size_t(n), c_size_t(len(measured))
 
     def _typed_parameters(self, config: PlantConfig) -> dict[str, tuple[list[int], list]]:
         """Return the parameter start values grouped by the fmpy setter their type needs."""
@@ -446,27 +451,35 @@ class PlantFMU:
 
     # -- shared hot-path calls ------------------------------------------------------------
 
-    def set_inputs(self, u: Vector) -> None:
+    def set_inputs(self, u: Sequence[float]) -> None:
         """Apply the command u (scaled) to the mapped inputs."""
-        np.multiply(u, self._u_scale, out=self._u)
+        self._put_inputs(u)
         try:
-            self._fmu.fmi2SetReal(self._c, self._vr_u, self.joints, self._p_u)
+            self._fmu.fmi2SetReal(self._c, self._vr_u, self._n_u, self._u)
         except FMICallException as exc:
             raise self._failure("setting inputs", str(exc)) from None
 
-    def read_outputs(self) -> Vector:
+    def read_outputs(self) -> list[float]:
         """Return the measured outputs, scaled: positions, velocities if mapped, torques if mapped.
 
         Returns
         -------
-        ndarray
-            View of an internal buffer, overwritten by the next call.
+        list of float
         """
         try:
-            self._fmu.fmi2GetReal(self._c, self._vr_y, len(self._y), self._p_y)
+            self._fmu.fmi2GetReal(self._c, self._vr_y, self._n_y, self._y)
         except FMICallException as exc:
             raise self._failure("reading outputs", str(exc)) from None
-        return np.multiply(self._y_raw, self._y_scale, out=self._y)
+        return self._measured()
+
+    def _put_inputs(self, u: Sequence[float]) -> None:
+        """Write the scaled command into the input buffer."""
+        self._u[:] = [a * b for a, b in zip(u, self._u_scale, strict=True)] if self._scale_u else u
+
+    def _measured(self) -> list[float]:
+        """Return the output buffer, scaled."""
+        y = self._y[:]
+        return [a * b for a, b in zip(y, self._y_scale, strict=True)] if self._scale_y else y
 
     # -- tear-down ------------------------------------------------------------------------
 
@@ -513,10 +526,10 @@ class ModelExchangePlant(PlantFMU):
         self._settle_initial_event()
         self._call("fmi2EnterContinuousTimeMode", self._fmu.enterContinuousTimeMode)
         self.state_count = self.description.numberOfContinuousStates
-        self._x = np.zeros(self.state_count)
-        self._dx = np.zeros(self.state_count)
+        self._x = np.zeros(self.state_count)  # numpy: the solvers hand states over as arrays
         self._p_x = self._x.ctypes.data_as(POINTER(c_double))
-        self._p_dx = self._dx.ctypes.data_as(POINTER(c_double))
+        self._dx = (c_double * self.state_count)()
+        self._n_x = c_size_t(self.state_count)
 
     def _settle_initial_event(self) -> None:
         """Run the initial event iteration; refuse time events this master cannot honour."""
@@ -538,11 +551,11 @@ class ModelExchangePlant(PlantFMU):
         """Return a copy of the FMU's continuous states."""
         self._call(
             "fmi2GetContinuousStates",
-            lambda: self._fmu.fmi2GetContinuousStates(self._c, self._p_x, self.state_count),
+            lambda: self._fmu.fmi2GetContinuousStates(self._c, self._p_x, self._n_x),
         )
         return self._x.copy()
 
-    def evaluate_outputs(self, t: float, x: Vector) -> Vector:
+    def evaluate_outputs(self, t: float, x: Vector) -> list[float]:
         """Set time and states, return the measured outputs (see :meth:`read_outputs`).
 
         Parameters
@@ -554,18 +567,17 @@ class ModelExchangePlant(PlantFMU):
 
         Returns
         -------
-        ndarray
-            View of an internal buffer.
+        list of float
         """
         fmu, c = self._fmu, self._c
         try:
             fmu.fmi2SetTime(c, t)
             self._x[:] = x
-            fmu.fmi2SetContinuousStates(c, self._p_x, self.state_count)
-            fmu.fmi2GetReal(c, self._vr_y, len(self._y), self._p_y)
+            fmu.fmi2SetContinuousStates(c, self._p_x, self._n_x)
+            fmu.fmi2GetReal(c, self._vr_y, self._n_y, self._y)
         except FMICallException as exc:
             raise self._failure("evaluating outputs", str(exc)) from None
-        return np.multiply(self._y_raw, self._y_scale, out=self._y)
+        return self._measured()
 
     def set_time_and_states(self, t: float, x: Vector) -> None:
         """Set time and continuous states only (sampled mode, inputs held)."""
@@ -573,45 +585,43 @@ class ModelExchangePlant(PlantFMU):
         try:
             fmu.fmi2SetTime(c, t)
             self._x[:] = x
-            fmu.fmi2SetContinuousStates(c, self._p_x, self.state_count)
+            fmu.fmi2SetContinuousStates(c, self._p_x, self._n_x)
         except FMICallException as exc:
             raise self._failure("setting states", str(exc)) from None
 
-    def state_derivatives(self) -> Vector:
+    def state_derivatives(self) -> list[float]:
         """Return the state derivatives at the current point with the inputs as they are.
 
         Returns
         -------
-        ndarray, shape (state_count,)
-            View of an internal buffer.
+        list of float, length state_count
         """
         try:
-            self._fmu.fmi2GetDerivatives(self._c, self._p_dx, self.state_count)
+            self._fmu.fmi2GetDerivatives(self._c, self._dx, self._n_x)
         except FMICallException as exc:
             raise self._failure("evaluating derivatives", str(exc)) from None
-        return self._dx
+        return self._dx[:]
 
-    def derivatives(self, u: Vector) -> Vector:
+    def derivatives(self, u: Sequence[float]) -> list[float]:
         """Apply the command u and return the state derivatives at the current point.
 
         Parameters
         ----------
-        u : ndarray, shape (n,)
+        u : sequence of float, length n
             Command for the mapped inputs.
 
         Returns
         -------
-        ndarray, shape (state_count,)
-            View of an internal buffer.
+        list of float, length state_count
         """
         fmu, c = self._fmu, self._c
-        np.multiply(u, self._u_scale, out=self._u)
+        self._put_inputs(u)
         try:
-            fmu.fmi2SetReal(c, self._vr_u, self.joints, self._p_u)
-            fmu.fmi2GetDerivatives(c, self._p_dx, self.state_count)
+            fmu.fmi2SetReal(c, self._vr_u, self._n_u, self._u)
+            fmu.fmi2GetDerivatives(c, self._dx, self._n_x)
         except FMICallException as exc:
             raise self._failure("evaluating derivatives", str(exc)) from None
-        return self._dx
+        return self._dx[:]
 
     def completed_integrator_step(self, t: float, x: Vector) -> None:
         """Tell the FMU an integrator step ended at (t, x), as FMI requires.
