@@ -1,11 +1,12 @@
 # Two entry points that work on a fresh machine with Python 3.11 and a C compiler:
 #   make demo   set up .venv and reproduce the paper (fmu-ctrl simulate scenarios/paper.json)
 #   make test   set up .venv and run the test suite
+#   make bench  set up .venv and print the benchmark figures (docs/performance.md)
 PYTHON ?= $(shell command -v python3.11 || command -v python3)
 VENV   ?= .venv
 BIN    := $(VENV)/bin
 
-.PHONY: demo test lint clean
+.PHONY: demo test bench lint clean
 
 $(BIN)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -18,6 +19,9 @@ demo: $(BIN)/.installed
 
 test: $(BIN)/.installed
 	$(BIN)/python -m pytest
+
+bench: $(BIN)/.installed
+	$(BIN)/python benchmarks/run.py
 
 lint: $(BIN)/.installed
 	$(BIN)/ruff check .

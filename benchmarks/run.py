@@ -1,0 +1,439 @@
+"""Benchmarks of the co-simulation master on the paper scenario: prints figures, asserts nothing.
+
+Run from the repository root: ``python benchmarks/run.py`` (or ``make bench``);
+``--repeat N`` sets how often each timing is repeated (the minimum and the
+median are printed), ``--quick`` runs shorter and fewer.
+
+What it measures, all in one run so that the ratios compare like with like:
+
+1. continuous mode (LSODA, the scenario's tolerances): wall time of the whole
+   run, of the integration alone, right-hand-side evaluations, and the cost of
+   one evaluation split into FMU calls and controller math;
+2. sampled mode at 5 kHz on the built-in plant, co-simulation and model
+   exchange: microseconds per control step (controller and plant);
+3. side by side: a straightforward hand-written fmpy loop (FMU2Slave, getReal,
+   setReal, doStep, the same controller) and a pure-numpy closed loop without
+   any FMU (DESIGN.md section 3 in numpy, same solver and tolerances);
+4. scaling: against simulated time, RBF node count and joint count.
+"""
+
+import argparse
+import dataclasses
+import math
+import os
+import platform
+import shutil
+import statistics
+import sys
+import tempfile
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import fmpy
+import numpy as np
+import scipy
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+
+from fmu_ctrl.build import builtin_plant_fmu
+from fmu_ctrl.master import SOLVERS, ClosedLoop, build_controller, simulate
+from fmu_ctrl.plant import open_plant
+from fmu_ctrl.scenario import Scenario, load_scenario
+
+ROOT = Path(__file__).resolve().parent.parent
+PAPER = ROOT / "scenarios" / "paper.json"
+THREE_LINK = ROOT / "scenarios" / "three_link.json"
+PERIOD = 2e-4  # 5 kHz
+
+
+# -- timing -----------------------------------------------------------------------------
+
+
+def timed(run: Callable[[], object], repeat: int) -> tuple[float, float, object]:
+    """Run `run` `repeat` times; return the minimum and median seconds and the last result."""
+    times, result = [], None
+    for _ in range(repeat):
+        start = time.perf_counter()
+        result = run()
+        times.append(time.perf_counter() - start)
+    return min(times), statistics.median(times), result
+
+
+def repeated(run: Callable[[], tuple[float, object]], repeat: int) -> tuple[float, float, object]:
+    """Like :func:`timed`, for a `run` that times itself and returns (seconds, result)."""
+    times, result = [], None
+    for _ in range(repeat):
+        seconds, result = run()
+        times.append(seconds)
+    return min(times), statistics.median(times), result
+
+
+def row(label: str, text: str) -> None:
+    """Print one figure, label aligned."""
+    print(f"   {label:34s}{text}")
+
+
+def machine() -> str:
+    """One line naming the machine and the software."""
+    cpu = "unknown CPU"
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return (
+        f"{os.cpu_count()} cores, {cpu}; Python {platform.python_version()}, numpy "
+        f"{np.__version__}, scipy {scipy.__version__}, fmpy {fmpy.__version__}"
+    )
+
+
+# -- scenarios ----------------------------------------------------------------------------
+
+
+def with_simulation(scenario: Scenario, **changes: object) -> Scenario:
+    """Return the scenario with some simulation settings changed."""
+    return dataclasses.replace(
+        scenario, simulation=dataclasses.replace(scenario.simulation, **changes)
+    )
+
+
+def sampled(scenario: Scenario, interface: str, stop_time: float) -> Scenario:
+    """The scenario in sampled mode at 5 kHz against one FMI interface."""
+    scenario = with_simulation(scenario, mode="sampled", period=PERIOD, stop_time=stop_time)
+    return dataclasses.replace(
+        scenario, plant=dataclasses.replace(scenario.plant, interface=interface)
+    )
+
+
+def with_nodes(scenario: Scenario, nodes: int) -> Scenario:
+    """The scenario with another RBF node count (same span and width)."""
+    controller = dataclasses.replace(scenario.controller, rbf_nodes=nodes)
+    return dataclasses.replace(scenario, controller=controller)
+
+
+# -- our master ---------------------------------------------------------------------------
+
+
+def integrate(scenario: Scenario) -> tuple[float, tuple[int, list[tuple[float, np.ndarray]]]]:
+    """Integrate the closed loop alone, as run_continuous does but without sampling rows.
+
+    Returns the seconds it took (FMU loading excluded), the right-hand-side
+    evaluations and the (t, y) after every step.
+    """
+    sim = scenario.simulation
+    with open_plant(scenario.plant, scenario.joints, "continuous") as plant:
+        loop = ClosedLoop(plant, build_controller(scenario), scenario.reference)
+        start = time.perf_counter()
+        solver = SOLVERS[sim.solver](
+            loop.derivative, 0.0, loop.initial_state(), sim.stop_time,
+            rtol=sim.rtol, atol=sim.atol, max_step=sim.max_step,
+        )  # fmt: skip
+        states = []
+        while solver.status == "running":
+            solver.step()
+            plant.completed_integrator_step(solver.t, solver.y[: loop.nx])
+            states.append((float(solver.t), solver.y.copy()))
+        return time.perf_counter() - start, (int(solver.nfev), states)
+
+
+def rhs_split(scenario: Scenario, states: list[tuple[float, np.ndarray]], repeat: int) -> dict:
+    """Time one right-hand side at the states of a run, whole and in its two parts.
+
+    FMU calls: set time and states, read outputs, set inputs, read derivatives.
+    Controller math: the references and the Nussbaum PID.
+    """
+    with open_plant(scenario.plant, scenario.joints, "continuous") as plant:
+        loop = ClosedLoop(plant, build_controller(scenario), scenario.reference)
+        nx, n = loop.nx, loop.n
+        inputs = []
+        for t, y in states:
+            measured = plant.evaluate_outputs(t, y[:nx])
+            q_ref, qd_ref = scenario.reference.evaluate_floats(t)
+            xi = y[nx:].tolist()
+            u, _ = loop.controller.evaluate(xi, measured[:n], measured[n : 2 * n], q_ref, qd_ref)
+            inputs.append((t, y, xi, measured[:n], measured[n : 2 * n], u))
+
+        def whole() -> None:
+            for t, y, *_ in inputs:
+                loop.derivative(t, y)
+
+        def fmu_calls() -> None:
+            for t, y, _, _, _, u in inputs:
+                plant.evaluate_outputs(t, y[:nx])
+                plant.derivatives(u)
+
+        def controller_math() -> None:
+            for t, _, xi, q, qd, _ in inputs:
+                q_ref, qd_ref = scenario.reference.evaluate_floats(t)
+                loop.controller.evaluate(xi, q, qd, q_ref, qd_ref)
+
+        count = len(inputs)
+        return {
+            name: timed(part, repeat)[0] / count
+            for name, part in (("rhs", whole), ("fmu", fmu_calls), ("controller", controller_math))
+        }
+
+
+def run_time(scenario: Scenario) -> tuple[float, object]:
+    """Simulate; return the run's own wall time (FMU loading excluded) and the result."""
+    result = simulate(scenario)
+    return result.wall_time, result
+
+
+def per_step(scenario: Scenario, repeat: int) -> tuple[float, float, str]:
+    """Microseconds per control step of a sampled run (min, median) and its status.
+
+    Everything the run does per step counts: controller, plant, the results
+    row every 10 ms, the divergence checks.
+    """
+    best, median, result = repeated(lambda: run_time(scenario), repeat)
+    steps = result.solver_stats["control_steps"]
+    return best / steps * 1e6, median / steps * 1e6, result.status
+
+
+# -- the alternatives ------------------------------------------------------------------------
+
+
+def hand_written_fmpy_loop(scenario: Scenario, fast_controller: bool) -> tuple[float, int]:
+    """The loop a user writes with fmpy's FMU2Slave: getReal, setReal, doStep, same controller.
+
+    With `fast_controller` False it calls the controller as arrays (its numpy
+    form, as one would from such a loop); with True, the master's list-based
+    hot path, so the difference to our loop is the plant calls and the glue.
+    Returns the seconds the loop took (set-up excluded) and its control steps.
+    """
+    path = builtin_plant_fmu()
+    description = read_model_description(str(path))
+    refs = {v.name: v.valueReference for v in description.modelVariables}
+    unzipdir = tempfile.mkdtemp(prefix="bench-")
+    try:
+        extract(str(path), unzipdir=unzipdir)
+        fmu = FMU2Slave(
+            guid=description.guid,
+            unzipDirectory=unzipdir,
+            modelIdentifier=description.coSimulation.modelIdentifier,
+            instanceName="hand",
+        )
+        fmu.instantiate()
+        params = scenario.plant.parameters
+        fmu.setReal([refs[name] for name in params], [float(v) for v in params.values()])
+        fmu.setupExperiment(startTime=0.0)
+        fmu.enterInitializationMode()
+        fmu.exitInitializationMode()
+        plant = scenario.plant
+        measured = [refs[s.name] for s in (*plant.positions, *plant.velocities)]
+        inputs = [refs[s.name] for s in plant.inputs]
+        run = fast_loop if fast_controller else numpy_loop
+        start = time.perf_counter()
+        steps = run(fmu, scenario, measured, inputs)
+        seconds = time.perf_counter() - start
+        fmu.terminate()
+        fmu.freeInstance()
+    finally:
+        shutil.rmtree(unzipdir, ignore_errors=True)
+    return seconds, steps
+
+
+def numpy_loop(fmu: FMU2Slave, scenario: Scenario, measured: list, inputs: list) -> int:
+    """Sampled loop over fmpy's list API with the controller's numpy form."""
+    controller, reference, n = build_controller(scenario), scenario.reference, scenario.joints
+    xi, h = controller.initial_state(), PERIOD
+    steps = round(scenario.simulation.stop_time / h)
+    for k in range(steps):
+        t = k * h
+        y = np.array(fmu.getReal(measured))
+        q_ref, qd_ref, _ = reference.evaluate(t)
+        u, dxi = controller.command_and_derivative(xi, y[:n], y[n:], q_ref, qd_ref)
+        fmu.setReal(inputs, list(u))
+        xi = xi + h * dxi
+        fmu.doStep(t, h)
+    return steps
+
+
+def fast_loop(fmu: FMU2Slave, scenario: Scenario, measured: list, inputs: list) -> int:
+    """Sampled loop over fmpy's list API with the controller's list-based hot path."""
+    controller, reference, n = build_controller(scenario), scenario.reference, scenario.joints
+    xi, h = controller.initial_state().tolist(), PERIOD
+    steps = round(scenario.simulation.stop_time / h)
+    for k in range(steps):
+        t = k * h
+        y = fmu.getReal(measured)
+        q_ref, qd_ref = reference.evaluate_floats(t)
+        u, dxi = controller.evaluate(xi, y[:n], y[n:], q_ref, qd_ref)
+        fmu.setReal(inputs, u)
+        xi = [a + h * b for a, b in zip(xi, dxi, strict=True)]
+        fmu.doStep(t, h)
+    return steps
+
+
+def numpy_closed_loop(scenario: Scenario) -> tuple[float, int]:
+    """The paper's loop with no FMU: DESIGN.md section 3 in numpy, the same solver.
+
+    Returns the seconds of the integration and its right-hand-side evaluations.
+    """
+    p = scenario.plant.parameters
+    m1, m2, l1, lc1, lc2, i1, i2, g = (
+        p[k] for k in ("m1", "m2", "l1", "lc1", "lc2", "I1", "I2", "g")
+    )
+    kappa = np.array([[p["kappa[1,1]"], p["kappa[1,2]"]], [p["kappa[2,1]"], p["kappa[2,2]"]]])
+    controller, reference = build_controller(scenario), scenario.reference
+
+    def rhs(t: float, y: np.ndarray) -> np.ndarray:
+        q, qd, xi = y[:2], y[2:4], y[4:]
+        q_ref, qd_ref, _ = reference.evaluate(t)
+        u, dxi = controller.command_and_derivative(xi, q, qd, q_ref, qd_ref)
+        c2 = math.cos(q[1])
+        m11 = i1 + i2 + m2 * l1 * l1 + 2.0 * m2 * l1 * lc2 * c2
+        m12 = i2 + m2 * l1 * lc2 * c2
+        h = -m2 * l1 * lc2 * math.sin(q[1])
+        mass = np.array([[m11, m12], [m12, i2]])
+        coriolis = np.array([[h * qd[1], h * (qd[0] + qd[1])], [-h * qd[0], 0.0]])
+        g2 = m2 * lc2 * g * math.cos(q[0] + q[1])
+        gravity = np.array([(m1 * lc1 + m2 * l1) * g * math.cos(q[0]) + g2, g2])
+        qdd = np.linalg.solve(mass, kappa @ u - coriolis @ qd - gravity)
+        return np.concatenate((qd, qdd, dxi))
+
+    y0 = np.concatenate(
+        ([p["q0[1]"], p["q0[2]"], p["qd0[1]"], p["qd0[2]"]], controller.initial_state())
+    )
+    sim = scenario.simulation
+    start = time.perf_counter()
+    solver = SOLVERS[sim.solver](
+        rhs, 0.0, y0, sim.stop_time, rtol=sim.rtol, atol=sim.atol, max_step=sim.max_step
+    )
+    while solver.status == "running":
+        solver.step()
+    return time.perf_counter() - start, int(solver.nfev)
+
+
+# -- sections ---------------------------------------------------------------------------------
+
+
+def continuous_section(paper: Scenario, repeat: int) -> dict:
+    """Section 1: the paper run in continuous mode."""
+    loaded, _, _ = timed(lambda: simulate(paper), repeat)
+    full, full_median, result = repeated(lambda: run_time(paper), repeat)
+    integration, integration_median, (nfev, states) = repeated(lambda: integrate(paper), repeat)
+    split = rhs_split(paper, states, repeat)
+    glue = split["rhs"] - split["fmu"] - split["controller"]
+    print("1. continuous mode, scenarios/paper.json (LSODA, rtol 1e-6, atol 1e-8, 20 s)")
+    row("simulate(), FMU loading included", f"{loaded:8.3f} s")
+    row("the run (2001 rows sampled)", f"{full:8.3f} s   (median {full_median:.3f} s)")
+    row("integration alone", f"{integration:8.3f} s   (median {integration_median:.3f} s)")
+    row("RHS evaluations", f"{nfev:8d}     ({result.solver_stats['steps']} steps)")
+    row("integration per RHS evaluation", f"{integration / nfev * 1e6:8.1f} us (solver included)")
+    row("one RHS evaluation", f"{split['rhs'] * 1e6:8.1f} us")
+    for label, seconds in (
+        ("  FMU calls (5, through fmpy)", split["fmu"]),
+        ("  controller math", split["controller"]),
+        ("  glue (lists, result array)", glue),
+    ):
+        row(label, f"{seconds * 1e6:8.1f} us  {seconds / split['rhs']:5.0%}")
+    print()
+    return {"integration": integration, "nfev": nfev}
+
+
+def sampled_section(paper: Scenario, repeat: int, stop_time: float) -> dict:
+    """Section 2: sampled mode at 5 kHz, co-simulation and model exchange."""
+    print(
+        f"2. sampled mode at 5 kHz (h = 0.2 ms, {stop_time:g} s, rows every 10 ms), built-in plant"
+    )
+    figures = {}
+    for interface in ("co_simulation", "model_exchange"):
+        best, median, status = per_step(sampled(paper, interface, stop_time), repeat)
+        figures[interface] = best
+        print(
+            f"   {interface:16s} {best:8.1f} us per control step  (median {median:.1f}; {status})"
+        )
+    print()
+    return figures
+
+
+def comparison_section(paper: Scenario, repeat: int, ours: dict, stop_time: float) -> None:
+    """Section 3: ratios against a hand-written fmpy loop and a pure-numpy loop."""
+    steps = round(stop_time / PERIOD)
+    scenario = with_simulation(paper, stop_time=stop_time)
+    print("3. side by side (ratios measured in this run)")
+    for label, fast in (("numpy controller", False), ("list controller", True)):
+        best, median, _ = repeated(lambda f=fast: hand_written_fmpy_loop(scenario, f), repeat)
+        per = best / steps * 1e6
+        ratio = per / ours["co_simulation"]
+        print(f"   hand-written fmpy loop, {label:17s} {per:7.1f} us/step  "
+              f"= {ratio:4.2f} x ours (median {median / steps * 1e6:.1f})")  # fmt: skip
+    best, median, nfev = repeated(lambda: numpy_closed_loop(paper), repeat)
+    ratio = ours["integration"] / best
+    print(f"   pure-numpy closed loop, no FMU    {best:7.3f} s, {nfev} RHS evaluations; "
+          f"ours takes {ratio:4.2f} x as long (median {median:.3f} s)")  # fmt: skip
+    print()
+
+
+def scaling_section(paper: Scenario, repeat: int, quick: bool) -> None:
+    """Section 4: cost against simulated time, RBF nodes and joints."""
+    print("4. scaling")
+    print("   against simulated time")
+    for stop in (5.0, 10.0, 20.0):
+        best, _, (nfev, _) = repeated(
+            lambda s=stop: integrate(with_simulation(paper, stop_time=s)), repeat
+        )
+        per_second, per_rhs = best / stop * 1e3, best / nfev * 1e6
+        print(f"     continuous {stop:4.0f} s: {best:6.3f} s, {per_second:5.1f} ms per "
+              f"simulated s, {nfev} RHS, {per_rhs:5.1f} us per RHS")  # fmt: skip
+    for stop in (0.5, 1.0, 2.0) if not quick else (0.25, 0.5):
+        best, _, status = per_step(sampled(paper, "co_simulation", stop), repeat)
+        print(f"     sampled CS {stop:4.2f} s: {best:6.1f} us per control step ({status})")
+    print("   against RBF nodes (sampled CS 5 kHz, 0.5 s; controller evaluation alone)")
+    for nodes in (10, 20, 40, 80):
+        scenario = with_nodes(paper, nodes)
+        best, _, status = per_step(sampled(scenario, "co_simulation", 0.5), repeat)
+        controller_us = controller_cost(scenario) * 1e6
+        print(f"     {nodes:3d} nodes: {best:6.1f} us per control step, "
+              f"controller {controller_us:5.1f} us ({status})")  # fmt: skip
+    print("   against joints (20 nodes)")
+    for label, path in (("TwoLinkArm  ", PAPER), ("ThreeLinkArm", THREE_LINK)):
+        scenario = load_scenario(path)
+        best, _, (nfev, _) = repeated(lambda s=scenario: integrate(s), repeat)
+        step_us, _, status = per_step(sampled(scenario, "co_simulation", 0.5), repeat)
+        print(f"     {label}: continuous {best:6.3f} s, {nfev} RHS, {best / nfev * 1e6:5.1f} "
+              f"us per RHS; sampled CS {step_us:5.1f} us per step ({status})")  # fmt: skip
+    print()
+
+
+def controller_cost(scenario: Scenario, evaluations: int = 2000) -> float:
+    """Seconds per controller evaluation (references included) at a fixed, typical point."""
+    controller, reference, n = build_controller(scenario), scenario.reference, scenario.joints
+    xi = (np.random.default_rng(0).normal(size=controller.state_size) * 0.1).tolist()
+    q, qd = [0.1] * n, [0.0] * n
+
+    def run() -> None:
+        for k in range(evaluations):
+            q_ref, qd_ref = reference.evaluate_floats(k * 1e-3)
+            controller.evaluate(xi, q, qd, q_ref, qd_ref)
+
+    return timed(run, 5)[0] / evaluations
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeat", type=int, default=5, help="repetitions per timing (default 5)")
+    parser.add_argument("--quick", action="store_true", help="fewer repetitions, shorter runs")
+    args = parser.parse_args(argv)
+    repeat = 2 if args.quick else args.repeat
+    sampled_time = 1.0 if args.quick else 2.0
+    print(f"fmu-ctrl benchmarks: {machine()}")
+    print(f"command: {' '.join([Path(sys.executable).name, *sys.argv])}; min of {repeat} runs")
+    print()
+    builtin_plant_fmu()  # build or check the cached FMUs before anything is timed
+    builtin_plant_fmu("ThreeLinkArm")
+    paper = load_scenario(PAPER)
+    simulate(with_simulation(paper, stop_time=0.1))  # warm-up: imports, first loads
+    ours = continuous_section(paper, repeat)
+    ours |= sampled_section(paper, repeat, sampled_time)
+    comparison_section(paper, repeat, ours, sampled_time)
+    scaling_section(paper, repeat, args.quick)
+
+
+if __name__ == "__main__":
+    main()
