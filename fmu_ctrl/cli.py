@@ -52,6 +52,12 @@ def build_parser() -> argparse.ArgumentParser:
         metavar=("MMIN", "MMAX"),
         help="inertia range [kg m^2] (default: the scenario's or built-in arm's)",
     )
+    check.add_argument(
+        "--k-eff",
+        type=Path,
+        metavar="RESULTS_CSV",
+        help="check a run's recorded K(t) (e.g. the continuous run) against K_max(h)",
+    )
     check.add_argument("--report", type=Path, help="write a Markdown review (PNGs beside it)")
     check.add_argument("--json", action="store_true", help="print the review as JSON")
     check.set_defaults(handler=run_check_gains)
@@ -95,7 +101,7 @@ def command_line_number(flag: str, text: str | None) -> float | None:
 
 def run_check_gains(args: argparse.Namespace) -> int:
     """Run ``fmu-ctrl check-gains``: exit 0 when every check passes, 1 when one fails."""
-    from fmu_ctrl.design import design_request
+    from fmu_ctrl.design import design_request, recorded_gain_trace
     from fmu_ctrl.review import json_text, text_review, write_report
     from fmu_ctrl.stability import review_gains
 
@@ -112,7 +118,8 @@ def run_check_gains(args: argparse.Namespace) -> int:
         unlinked=unlinked if unlinked[0] is not None else None,
         inertia=inertia, period=n["--period"],
     )  # fmt: skip
-    review = review_gains(request.gains, request.inertia_range, request.period)
+    trace = recorded_gain_trace(args.k_eff) if args.k_eff is not None else None
+    review = review_gains(request.gains, request.inertia_range, request.period, trace)
     print(json_text(request, review) if args.json else text_review(request, review), end="")
     if args.report is not None:
         written = write_report(request, review, args.report)

@@ -309,3 +309,35 @@ def inputs_hash(gains: PIDGains, inertia_range: tuple[float, float], period: flo
     }
     canonical = json.dumps(document, sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(canonical.encode("ascii")).hexdigest()
+
+
+def recorded_gain_trace(path: Path) -> tuple[str, np.ndarray, np.ndarray]:
+    """Read the ``time`` and ``K_eff`` columns of a results.csv written by ``fmu-ctrl simulate``.
+
+    Parameters
+    ----------
+    path : Path
+
+    Returns
+    -------
+    (str, ndarray, ndarray)
+        The file name, the times and K(t).
+
+    Raises
+    ------
+    InputError
+        If the file is missing, unreadable or lacks the columns.
+    """
+    try:
+        with path.open(encoding="utf-8") as handle:
+            header = [name.strip().strip('"') for name in handle.readline().split(",")]
+            table = np.loadtxt(handle, delimiter=",", ndmin=2)
+    except FileNotFoundError:
+        raise InputError(f"{path}: no such file (--k-eff takes a results.csv)") from None
+    except (OSError, ValueError, UnicodeDecodeError) as exc:
+        raise InputError(f"{path}: not a results.csv: {exc}") from None
+    missing = [c for c in ("time", "K_eff") if c not in header]
+    if missing or len(table) < 2 or table.shape[1] != len(header):
+        what = f"no {' or '.join(missing)} column" if missing else "fewer than two rows"
+        raise InputError(f"{path}: not a results.csv of fmu-ctrl simulate: {what}")
+    return str(path), table[:, header.index("time")], table[:, header.index("K_eff")]

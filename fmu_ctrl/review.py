@@ -18,6 +18,7 @@ CHECK_LABELS = {
     "closed_loop_stabilisable": "some effective gain K makes the linearised loop Hurwitz",
     "sampled_stable_gains_form_an_interval": "the sampled loop's stable gains form one interval",
     "gain_window_not_empty": "the window [K_min, K_max(h)] is not empty",
+    "recorded_gain_within_window": "the recorded gain K(t) stays below K_max(h)",
 }
 
 
@@ -100,6 +101,27 @@ def sampled_lines(review: GainReview) -> list[str]:
     ]
 
 
+def recorded_lines(review: GainReview) -> list[str]:
+    """Return item 5: a run's K(t) against the window, or nothing without a trace."""
+    r = review.recorded
+    if r is None:
+        return []
+    lines = [
+        f"recorded gain K(t) of {r.source}: peak {number(r.peak)} at t = {number(r.peak_time)} s"
+    ]
+    if r.fraction_above is None:
+        lines.append("no upper bound without a period (--period H checks a sampled deployment)")
+    elif r.first_above is None:
+        lines.append(f"stays below K_max(h) = {number(review.window[1])} for the whole run")
+    else:
+        lines.append(
+            f"above K_max(h) = {number(review.window[1])} for {100 * r.fraction_above:.3g} % "
+            f"of the run, first at t = {number(r.first_above)} s: the adaptation will push "
+            "this sampled loop out of its window"
+        )
+    return lines
+
+
 def numbered(item: int, lines: list[str]) -> list[str]:
     """Return lines as item `item` of a numbered list, continuation lines indented."""
     return [f"{f'{item}.' if k == 0 else '  '} {line}" for k, line in enumerate(lines)]
@@ -149,6 +171,7 @@ def text_review(request: DesignRequest, review: GainReview) -> str:
         *numbered(2, closed_loop_lines(review)),
         *numbered(3, sampled_lines(review)),
         *numbered(4, [step_line(review)]),
+        *(numbered(5, recorded_lines(review)) if review.recorded else []),
         "",
         "checks",
         *(f"  {'PASS' if c.passed else 'FAIL'}  {CHECK_LABELS[c.name]}" for c in review.checks),
@@ -229,6 +252,8 @@ def markdown_review(request: DesignRequest, review: GainReview, figures: dict[st
     out += ["## 4. Step response of the error filter", "", step_line(review) + ".", ""]
     if "step" in figures:
         out += [f"![step response]({figures['step']})", ""]
+    if review.recorded is not None:
+        out += ["## 5. Recorded gain", "", *(f"{line}." for line in recorded_lines(review)), ""]
     out += ["## Checks", "", "| check | result |", "|---|---|"]
     out += [
         f"| {CHECK_LABELS[c.name]} | {'pass' if c.passed else '**FAIL**'} |" for c in review.checks
@@ -294,6 +319,15 @@ def json_review(request: DesignRequest, review: GainReview) -> dict[str, Any]:
             "rise_time": review.step.rise_time,
             "settling_time": review.step.settling_time,
             "overshoot": review.step.overshoot,
+        },
+        "recorded_gain": None
+        if review.recorded is None
+        else {
+            "source": review.recorded.source,
+            "peak": review.recorded.peak,
+            "peak_time": review.recorded.peak_time,
+            "fraction_above_K_max": review.recorded.fraction_above,
+            "first_above_K_max": review.recorded.first_above,
         },
         "checks": {c.name: c.passed for c in review.checks},
         "passed": review.passed,

@@ -491,6 +491,68 @@ class Check:
 
 
 @dataclass(frozen=True)
+class RecordedGain:
+    """The effective gain K(t) = (k_Delta + kappa_Delta)|N(zeta)| a run actually reached.
+
+    The linearised window says which constant K keeps the loop stable; the
+    adaptation decides which K the loop gets.  Checking a recorded K(t), e.g.
+    of the continuous run, against K_max(h) is what tells up front that a
+    sampled deployment will leave the window.
+
+    Attributes
+    ----------
+    source : str
+        Where the trace came from (a results.csv).
+    peak, peak_time : float
+        Largest K and when.
+    fraction_above : float or None
+        Fraction of the run's time with K > K_max(h); None without a sampled window.
+    first_above : float or None
+        First time K exceeded K_max(h).
+    """
+
+    source: str
+    peak: float
+    peak_time: float
+    fraction_above: float | None
+    first_above: float | None
+
+    @property
+    def within_window(self) -> bool:
+        """K(t) never exceeded K_max(h) (always true without a sampled window)."""
+        return not self.fraction_above
+
+
+def recorded_gain(
+    source: str, times: np.ndarray, gains: np.ndarray, k_max: float | None
+) -> RecordedGain:
+    """Return how a recorded K(t) sits against the upper edge K_max(h) of the window.
+
+    Parameters
+    ----------
+    source : str
+        Name of the trace, for the review.
+    times, gains : ndarray
+        Sample times and K(t), same length (at least 2).
+    k_max : float or None
+        K_max(h); None (or infinite) for a continuous controller.
+
+    Returns
+    -------
+    RecordedGain
+    """
+    peak_index = int(np.argmax(gains))
+    fraction, first = None, None
+    if k_max is not None and math.isfinite(k_max):
+        above = gains > k_max
+        # Time-weighted: each sample stands for half of each neighbouring interval.
+        weights = np.gradient(times)
+        fraction = float(np.sum(weights[above]) / np.sum(weights))
+        first = float(times[np.argmax(above)]) if above.any() else None
+    return RecordedGain(source, float(gains[peak_index]), float(times[peak_index]), fraction, first)
+
+
+@dataclass(frozen=True)
 class GainReview:
     """Everything a design review of the gains finds.
 
@@ -516,6 +578,8 @@ class GainReview:
         None when the error polynomial is not Hurwitz.
     continuous_locus, sampled_locus : PoleLocus or None
     checks : tuple of Check
+    recorded : RecordedGain or None
+        A run's K(t) against the window, when one was given.
     """
 
     gains: PIDGains
@@ -530,6 +594,7 @@ class GainReview:
     continuous_locus: PoleLocus | None
     sampled_locus: PoleLocus | None
     checks: tuple[Check, ...]
+    recorded: RecordedGain | None = None
 
     @property
     def passed(self) -> bool:
@@ -555,7 +620,10 @@ def admissible_window(
 
 
 def review_gains(
-    gains: PIDGains, inertia_range: tuple[float, float], period: float | None = None
+    gains: PIDGains,
+    inertia_range: tuple[float, float],
+    period: float | None = None,
+    trace: tuple[str, np.ndarray, np.ndarray] | None = None,
 ) -> GainReview:
     """Review a design: error polynomial, gain window, sampled loop, step response.
 
@@ -566,6 +634,8 @@ def review_gains(
         (m-, m+), 0 < m- <= m+.
     period : float, optional
         Controller period h > 0; None for a continuous controller.
+    trace : (str, ndarray, ndarray), optional
+        A run's K(t) as (source, times, gains), checked against K_max(h).
 
     Returns
     -------
@@ -585,6 +655,10 @@ def review_gains(
         checks.append(
             Check("gain_window_not_empty", window[0] is not None and window[0] < window[1])
         )
+    recorded = None
+    if trace is not None:
+        recorded = recorded_gain(*trace, sampled.k_max if sampled is not None else None)
+        checks.append(Check("recorded_gain_within_window", recorded.within_window))
     return GainReview(
         gains=gains,
         inertia_range=inertia_range,
@@ -606,4 +680,5 @@ def review_gains(
             else None
         ),
         checks=tuple(checks),
+        recorded=recorded,
     )

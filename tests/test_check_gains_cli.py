@@ -171,3 +171,53 @@ def test_simulate_summary_reports_the_gain_window(tmp_path, capsys):
     header, *rows = (tmp_path / "results.csv").read_text().splitlines()
     k_eff = [float(r.split(",")[header.split(",").index('"K_eff"')]) for r in rows]
     assert min(k_eff) < window["K_min"] < max(k_eff)
+
+
+def k_eff_csv(tmp_path: Path, peak: float) -> Path:
+    """A results.csv with a K(t) ramping to `peak` at t = 10 s and back, 0.01 s apart."""
+    t = [k / 100 for k in range(2001)]
+    k = [peak * (1 - abs(x - 10) / 10) for x in t]
+    path = tmp_path / f"results_{peak:g}.csv"
+    rows = ['"time","zeta","K_eff"'] + [f"{a!r},0,{b!r}" for a, b in zip(t, k, strict=True)]
+    path.write_text("\n".join(rows) + "\n")
+    return path
+
+
+def test_recorded_gain_above_the_sampled_bound_fails(tmp_path, capsys):
+    """K_max(1 ms) = 274.77 for the paper's arm; a run that reaches 400 leaves the window."""
+    trace = k_eff_csv(tmp_path, 400.0)
+    status, out, _ = run(["check-gains", str(PAPER), "--period", "1e-3", "--k-eff", str(trace)],
+                         capsys)  # fmt: skip
+    assert status == 1
+    assert f"5. recorded gain K(t) of {trace}: peak 400 at t = 10 s" in out
+    # K > 274.77 while |t - 10| < 3.13 s: 6.26 s of 20 s.
+    assert "above K_max(h) = 274.771 for 31.3 % of the run, first at t = 6.87 s" in out
+    assert "FAIL  the recorded gain K(t) stays below K_max(h)" in out
+
+
+def test_recorded_gain_inside_the_window_passes(tmp_path, capsys):
+    trace = k_eff_csv(tmp_path, 200.0)
+    argv = ["check-gains", str(PAPER), "--period", "1e-3", "--k-eff", str(trace), "--json"]
+    status, out, _ = run(argv, capsys)
+    review = json.loads(out)
+    assert status == 0 and review["checks"]["recorded_gain_within_window"] is True
+    assert review["recorded_gain"]["peak"] == pytest.approx(200.0)
+    assert review["recorded_gain"]["fraction_above_K_max"] == 0.0
+
+
+def test_recorded_gain_without_a_period_has_no_upper_bound(tmp_path, capsys):
+    status, out, _ = run(["check-gains", str(PAPER), "--k-eff", str(k_eff_csv(tmp_path, 1e4))],
+                         capsys)  # fmt: skip
+    assert status == 0 and "no upper bound without a period" in out
+
+
+@pytest.mark.parametrize(
+    ("content", "message"),
+    [(None, "no such file"), ('"time","q[1]"\n0,1\n0.1,2\n', "no K_eff column")],
+)
+def test_bad_recorded_gain_file_exits_2(tmp_path, content, message, capsys):
+    path = tmp_path / "r.csv"
+    if content is not None:
+        path.write_text(content)
+    status, _, err = run(["check-gains", str(PAPER), "--k-eff", str(path)], capsys)
+    assert status == 2 and message in err and len(err.strip().splitlines()) == 1
