@@ -36,6 +36,10 @@ def build_parser() -> argparse.ArgumentParser:
     simulate.add_argument("--quiet", action="store_true", help="no progress bar, no summary")
     simulate.set_defaults(handler=run_simulate)
 
+    validate = commands.add_parser("validate", help="check scenario files without running them")
+    validate.add_argument("scenarios", type=Path, nargs="+", metavar="SCENARIO")
+    validate.set_defaults(handler=run_validate)
+
     build = commands.add_parser("build-plant", help="build the built-in plant FMU")
     build.add_argument("-o", "--output", type=Path, required=True, help="FMU file to write")
     build.set_defaults(handler=run_build_plant)
@@ -137,6 +141,22 @@ def print_run_summary(result: "SimulationResult", directory: Path, written: list
     print(f"solver      {stats.get('nfev', 0)} rhs evaluations, {stats.get('steps', 0)} steps, "
           f"{result.wall_time:.2f} s wall")  # fmt: skip
     print(f"results     {directory}/ ({len(written)} files)")
+
+
+def run_validate(args: argparse.Namespace) -> int:
+    """Run ``fmu-ctrl validate``: one line per file, status 2 if any is bad."""
+    from fmu_ctrl.scenario import load_scenario
+
+    status = EXIT_OK
+    for path in args.scenarios:
+        try:
+            load_scenario(path)
+        except InputError as exc:
+            print(f"fmu-ctrl: error: {exc}", file=sys.stderr)
+            status = EXIT_INPUT
+        else:
+            print(f"{path}: ok")
+    return status
 
 
 def run_build_plant(args: argparse.Namespace) -> int:

@@ -199,15 +199,64 @@ def read_scenario_document(path: Path) -> dict[str, Any]:
 
     try:
         document = json.loads(
-            text, object_pairs_hook=refuse_duplicates, parse_constant=refuse_constant
+            text,
+            object_pairs_hook=refuse_duplicates,
+            parse_constant=refuse_constant,
+            parse_int=int_or_infinity,
         )
     except json.JSONDecodeError as exc:
         raise ScenarioError(
             source, "", f"not valid JSON: {exc.msg} at line {exc.lineno} column {exc.colno}"
         ) from None
+    except RecursionError:
+        raise ScenarioError(source, "", "not valid JSON: nested too deeply") from None
     if not isinstance(document, dict):
         raise ScenarioError(source, "", "the top level must be a JSON object")
+    try:
+        refuse_out_of_range(document, source, "")
+    except RecursionError:
+        raise ScenarioError(source, "", "not valid JSON: nested too deeply") from None
     return document
+
+
+def int_or_infinity(text: str) -> int | float:
+    """Parse a JSON integer; one too large for a double becomes ``inf`` (refused later).
+
+    Python's ``int`` would accept it and only fail, with a traceback, where the
+    value is converted to float (or refuse more than 4300 digits outright).
+    """
+    digits = text.lstrip("-")
+    if len(digits) > 308:  # 1e308 is about the largest double
+        return math.inf
+    value = int(text)
+    return value if math.isfinite(float(value)) else math.inf
+
+
+def refuse_out_of_range(node: Any, source: str, where: str) -> None:
+    """Refuse numbers that overflowed a double (``1e999``): the parser turns them into inf.
+
+    Parameters
+    ----------
+    node : Any
+        Parsed JSON value.
+    source : str
+        File name for messages.
+    where : str
+        JSON path of `node`.
+
+    Raises
+    ------
+    ScenarioError
+        Naming the field of the first such number.
+    """
+    if isinstance(node, float) and not math.isfinite(node):
+        raise ScenarioError(source, where, "number is out of the range of a double")
+    if isinstance(node, dict):
+        for key, value in node.items():
+            refuse_out_of_range(value, source, f"{where}.{key}" if where else key)
+    elif isinstance(node, list):
+        for index, value in enumerate(node):
+            refuse_out_of_range(value, source, f"{where}[{index}]")
 
 
 def validate_document(document: dict[str, Any], source: str) -> None:

@@ -1,0 +1,61 @@
+"""``fmu-ctrl validate`` on the corpus of bad scenarios in ``tests/bad_scenarios/``.
+
+``expected.json`` maps each file to the exact line the command prints for it,
+with the path relative to the repository root, as a user typing
+``fmu-ctrl validate tests/bad_scenarios/NN_name.json`` from there sees it.
+"""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from fmu_ctrl.cli import main
+
+ROOT = Path(__file__).resolve().parent.parent
+CORPUS = ROOT / "tests" / "bad_scenarios"
+EXPECTED: dict[str, str] = json.loads((CORPUS / "expected.json").read_text("utf-8"))
+
+
+def cli_env() -> dict[str, str]:
+    """Environment for running this checkout's ``python -m fmu_ctrl``."""
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(ROOT), env.get("PYTHONPATH")]))
+    return env
+
+
+def test_the_corpus_is_complete():
+    files = sorted(p.name for p in CORPUS.glob("*.json") if p.name != "expected.json")
+    assert len(files) >= 30
+    assert files == sorted(EXPECTED)
+
+
+@pytest.mark.parametrize("name", sorted(EXPECTED))
+def test_bad_scenario_gives_its_exact_line_and_status_2(name, monkeypatch, capsys):
+    monkeypatch.chdir(ROOT)
+    assert main(["validate", f"tests/bad_scenarios/{name}"]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == ""
+    assert captured.err == EXPECTED[name] + "\n"
+
+
+def test_validate_as_a_process_prints_one_line_per_file_and_no_traceback():
+    names = sorted(EXPECTED)
+    proc = subprocess.run(
+        [sys.executable, "-m", "fmu_ctrl", "validate", "scenarios/paper.json",
+         *(f"tests/bad_scenarios/{n}" for n in names)],
+        capture_output=True, text=True, timeout=60, cwd=ROOT, env=cli_env(),
+    )  # fmt: skip
+    assert proc.returncode == 2
+    assert proc.stdout == "scenarios/paper.json: ok\n"
+    assert proc.stderr.splitlines() == [EXPECTED[n] for n in names]
+
+
+@pytest.mark.parametrize("name", ["paper.json", "paper_kappa_neg.json", "kappa_mixed_signs.json"])
+def test_shipped_scenarios_validate(name, monkeypatch, capsys):
+    monkeypatch.chdir(ROOT)
+    assert main(["validate", f"scenarios/{name}"]) == 0
+    assert capsys.readouterr().out == f"scenarios/{name}: ok\n"
