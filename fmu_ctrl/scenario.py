@@ -73,7 +73,7 @@ class Limits:
     """Bounds that end a run as diverged, and the wall-clock budget."""
 
     max_abs_q: float = 1.0e3
-    max_abs_u: float = 1.0e7
+    max_abs_u: float = 1.0e5
     max_zeta: float = 1.0e4
     max_wall_time: float = 600.0
 
