@@ -33,6 +33,7 @@ from fmpy.fmi2 import (
 from fmpy.model_description import ModelDescription, ScalarVariable
 
 from fmu_ctrl.exceptions import FmuError, SimulationError
+from fmu_ctrl.fmu_archive import check_fmu_archive
 from fmu_ctrl.scenario import BUILTIN_PLANT, PlantConfig
 
 Vector = np.ndarray
@@ -157,6 +158,7 @@ class ModelExchangePlant:
 
     def __init__(self, config: PlantConfig, joints: int) -> None:
         self.path = plant_fmu_path(config)
+        check_fmu_archive(self.path)  # reliability hook: refuse unsafe zips before fmpy reads them
         self.description = model_description_of(self.path)
         self.identity = FmuIdentity(
             path=str(self.path),
