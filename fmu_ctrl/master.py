@@ -19,6 +19,7 @@ from scipy.integrate import BDF, DOP853, LSODA, RK23, RK45, OdeSolver, Radau
 
 from fmu_ctrl.controller import NussbaumPID
 from fmu_ctrl.exceptions import SimulationError
+from fmu_ctrl.guards import refuse_non_finite
 from fmu_ctrl.nussbaum import nussbaum_function
 from fmu_ctrl.plant import FmuIdentity, ModelExchangePlant
 from fmu_ctrl.rbf import RBFNetwork
@@ -139,6 +140,7 @@ class ClosedLoop:
         self.n = controller.joints
         self.nx = plant.state_count
         self._dy = np.empty(self.nx + controller.state_size)
+        self.fmu_name = plant.path.name
 
     def initial_state(self) -> np.ndarray:
         """Return y(0): the FMU's initial states, then the controller's."""
@@ -148,12 +150,15 @@ class ClosedLoop:
         """Return dy/dt: the right-hand side handed to the solver."""
         n, nx = self.n, self.nx
         measured = self.plant.evaluate_outputs(t, y[:nx])
+        refuse_non_finite(measured, self.plant.output_names, "output", self.fmu_name, t, [y[:nx]])
         q_ref, qd_ref, _ = self.reference.evaluate(t)
         u, dxi = self.controller.command_and_derivative(
             y[nx:], measured[:n], measured[n : 2 * n], q_ref, qd_ref
         )
         dy = self._dy.copy()
         dy[:nx] = self.plant.derivatives(u)
+        refuse_non_finite(dy[:nx], self.plant.derivative_names, "derivative", self.fmu_name, t,
+                          [y[:nx], u])  # fmt: skip
         dy[nx:] = dxi
         return dy
 

@@ -213,6 +213,9 @@ class ModelExchangePlant:
             "measured output",
         )
         self.has_torques = bool(config.torques)
+        # reliability hook: FMI names of what outputs()/derivatives() return, for error messages
+        self.output_names = (*config.positions, *config.velocities, *config.torques)
+        self.derivative_names = tuple(d.variable.name for d in self.description.derivatives)
         self._vr_par = refs(tuple(config.parameters), ("parameter",), "parameter")
         self._par = np.array(list(config.parameters.values()), dtype=float)
         self.state_count = self.description.numberOfContinuousStates

@@ -1,0 +1,114 @@
+"""Misbehaving FMUs (``tests/fault_fmus/``) end a run with one clear line and partial results."""
+
+import csv
+import json
+from pathlib import Path
+
+import pytest
+
+from fmu_ctrl.cli import main
+from fmu_ctrl.scenario import scenario_schema
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def fault_scenario(directory: Path, fmu: Path, stop_time: float = 3.0, **simulation) -> Path:
+    """The paper's controller on a fault FMU with the default mapping u[i], q[i], qd[i]."""
+    doc = json.loads((ROOT / "scenarios" / "paper.json").read_text())
+    doc["name"] = fmu.stem
+    doc["plant"] = {"fmu": str(fmu)}
+    doc["simulation"].update(stop_time=stop_time, **simulation)
+    doc["output"] = {"directory": str(directory / "results"), "figures": False}
+    path = directory / f"{fmu.stem}.json"
+    path.write_text(json.dumps(doc))
+    return path
+
+
+def run(scenario: Path, *flags: str) -> int:
+    return main(["simulate", str(scenario), "--quiet", *flags])
+
+
+def results(directory: Path) -> tuple[list[list[float]], dict]:
+    with (directory / "results" / "results.csv").open(newline="") as handle:
+        rows = [[float(v) for v in row] for row in list(csv.reader(handle))[1:]]
+    return rows, json.loads((directory / "results" / "summary.json").read_text())
+
+
+def assert_failed_at_one_second(tmp_path: Path, message_start: str, err: str) -> dict:
+    """Exit-1 checks shared by every fault striking at t = 1 s."""
+    rows, summary = results(tmp_path)
+    assert summary["status"] == "failed"
+    assert summary["message"].startswith(message_start)
+    assert err.splitlines()[0] == f"fmu-ctrl: failed: {summary['message']}"
+    # Every row up to the last good sample is on disk, none after the fault.
+    times = [row[0] for row in rows]
+    assert times == pytest.approx([k * 0.01 for k in range(len(rows))])
+    assert 0.95 <= times[-1] < 1.0
+    assert summary["end_time"] == times[-1] and summary["samples"] == len(rows)
+    return summary
+
+
+def test_the_fault_free_build_runs_to_the_end(tmp_path, fault_fmu):
+    assert run(fault_scenario(tmp_path, fault_fmu("none"))) == 0
+    rows, summary = results(tmp_path)
+    assert summary["status"] == "ok" and rows[-1][0] == 3.0
+
+
+def test_fmi2_error_from_get_derivatives(tmp_path, fault_fmu, capsys):
+    assert run(fault_scenario(tmp_path, fault_fmu("derivative_error"))) == 1
+    summary = assert_failed_at_one_second(
+        tmp_path,
+        "derivative_error_me.fmu: evaluating derivatives failed: fmi2GetDerivatives failed "
+        "with status 3 (error). (FMU says: [logStatusError] fmi2GetDerivatives: injected fault "
+        "at t = 1",
+        capsys.readouterr().err,
+    )
+    assert "(stopped at t = 0.9" in summary["message"]
+
+
+@pytest.mark.parametrize(
+    ("fault", "what"),
+    [
+        ("nan_derivative", "non-finite derivative der(v[1]) = nan (status OK) at t = 1"),
+        ("nan_output", "non-finite output q[2] = nan (status OK) at t = 1"),
+    ],
+)
+def test_nan_with_status_ok_names_the_variable(tmp_path, fault_fmu, capsys, fault, what):
+    assert run(fault_scenario(tmp_path, fault_fmu(fault))) == 1
+    assert_failed_at_one_second(tmp_path, f"{fault}_me.fmu: {what}", capsys.readouterr().err)
+
+
+def test_wrong_guid_is_refused_at_instantiation(tmp_path, fault_fmu, capsys):
+    fmu = fault_fmu("none", wrong_guid=True)
+    assert run(fault_scenario(tmp_path, fmu)) == 1
+    assert capsys.readouterr().err.splitlines() == [
+        f"fmu-ctrl: error: {fmu.name}: fmi2Instantiate failed: Failed to instantiate model "
+        "(FMU says: [logStatusError] fmi2Instantiate: wrong GUID "
+        "{00000000-0000-0000-0000-000000000001}, expected {0f1e2d3c-fa17-4b1d-9e57-000000000001})"
+    ]
+    assert not (tmp_path / "results").exists()  # nothing ran, so nothing is written
+
+
+SAMPLED_MODES = [
+    m for m in scenario_schema()["properties"]["simulation"]["properties"]["mode"]["enum"]
+    if m != "continuous"
+]  # fmt: skip
+
+
+@pytest.mark.skipif(
+    not SAMPLED_MODES,
+    reason="no sampled/co-simulation mode in fmu_ctrl yet (simulation.mode accepts only "
+    "'continuous'); this test activates when it lands",
+)
+def test_do_step_discard_does_not_retry_forever(tmp_path, fault_fmu, capsys):
+    """A CS FMU that discards every step from t = 1 on: stop, do not spin.
+
+    The master should read fmi2LastSuccessfulTime, retry at most a few times,
+    then end as failed naming fmi2DoStep and the time.
+    """
+    scenario = fault_scenario(tmp_path, fault_fmu("discard", "cs"), mode=SAMPLED_MODES[0])
+    assert run(scenario, "--timeout", "20") == 1
+    rows, summary = results(tmp_path)
+    assert summary["status"] == "failed"
+    assert "fmi2DoStep" in summary["message"] and "t = 1" in summary["message"]
+    assert 0.95 <= rows[-1][0] <= 1.0
