@@ -9,7 +9,6 @@ non-finite output computed from non-finite inputs is the loop's divergence,
 not a fault of the FMU, and is left to the divergence limits.
 """
 
-import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -28,12 +27,8 @@ def first_non_finite(values: np.ndarray) -> int:
     -------
     int
     """
-    # One reduction is the fast path on every right-hand-side evaluation; only a
-    # non-finite sum (a NaN, an inf, or an overflow of huge values) needs the scan.
-    if math.isfinite(float(np.add.reduce(values, axis=None))):
-        return -1
-    bad = np.flatnonzero(~np.isfinite(values))
-    return int(bad[0]) if len(bad) else -1
+    finite = np.isfinite(values)
+    return -1 if finite.all() else int(np.argmin(finite))
 
 
 def all_finite(*arrays: np.ndarray) -> bool:

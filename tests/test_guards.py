@@ -11,7 +11,7 @@ NAMES = ("a", "b", "c")
     ("values", "index"),
     [
         ([1.0, 2.0, 3.0], -1),
-        ([1e308, 1e308, -1.0], -1),  # the sum overflows, the entries are finite
+        ([1e308, 1e308, -1.0], -1),  # a sum would overflow; the entries are finite
         ([1.0, np.nan, np.inf], 1),
         ([1.0, 2.0, -np.inf], 2),
     ],
