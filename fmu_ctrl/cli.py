@@ -15,7 +15,10 @@ from fmu_ctrl import __version__
 from fmu_ctrl.exceptions import FmuCtrlError, InputError
 
 if TYPE_CHECKING:
+    from collections.abc import Callable
+
     from fmu_ctrl.master import SimulationResult
+    from fmu_ctrl.scenario import Scenario
 
 EXIT_OK, EXIT_FAILED, EXIT_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
 
@@ -34,6 +37,16 @@ def build_parser() -> argparse.ArgumentParser:
     simulate.add_argument("--out", type=Path, help="output folder (default: the scenario's)")
     simulate.add_argument("--stop-time", type=positive_float, help="override the stop time [s]")
     simulate.add_argument("--quiet", action="store_true", help="no progress bar, no summary")
+    simulate.add_argument(
+        "--isolate", action=argparse.BooleanOptionalAction, default=None,
+        help="load the FMU in a child process under a watchdog, so a crash or hang in it "
+        "keeps the results so far (default: on for FMU files, off for the built-in plant)",
+    )  # fmt: skip
+    simulate.add_argument(
+        "--timeout", type=positive_float, metavar="SECONDS",
+        help="watchdog: kill the FMU process after this long without progress "
+        "(default 60; implies --isolate)",
+    )  # fmt: skip
     simulate.set_defaults(handler=run_simulate)
 
     validate = commands.add_parser("validate", help="check scenario files without running them")
@@ -59,7 +72,7 @@ def positive_float(text: str) -> float:
 
 def run_simulate(args: argparse.Namespace) -> int:
     """Run ``fmu-ctrl simulate``."""
-    from fmu_ctrl.master import simulate
+    from fmu_ctrl.interrupts import interrupts_deferred, sigterm_as_keyboard_interrupt
     from fmu_ctrl.output import write_outputs
     from fmu_ctrl.scenario import load_scenario
 
@@ -70,9 +83,12 @@ def run_simulate(args: argparse.Namespace) -> int:
         simulation = replace(scenario.simulation, stop_time=stop, output_interval=interval)
         scenario = replace(scenario, simulation=simulation)
     directory = args.out if args.out is not None else scenario.output.directory
-    with progress_bar(scenario.simulation.stop_time, args.quiet) as progress:
-        result = simulate(scenario, progress)
-    written = write_outputs(result, scenario, directory)
+    run = run_function(args, scenario)
+    with sigterm_as_keyboard_interrupt(), progress_bar(scenario.simulation.stop_time,
+                                                       args.quiet) as progress:  # fmt: skip
+        result = run(scenario, progress)
+    with interrupts_deferred():  # never half the files: summary.json is written last
+        written = write_outputs(result, scenario, directory)
     if not args.quiet:
         print_run_summary(result, directory, written)
     if result.status != "ok":
@@ -80,6 +96,34 @@ def run_simulate(args: argparse.Namespace) -> int:
         print(f"fmu-ctrl: results up to t = {result.end_time:g} s are in {directory}",
               file=sys.stderr)  # fmt: skip
     return {"ok": EXIT_OK, "interrupted": EXIT_INTERRUPTED}.get(result.status, EXIT_FAILED)
+
+
+def run_function(
+    args: argparse.Namespace, scenario: "Scenario"
+) -> "Callable[..., SimulationResult]":
+    """Return the function that runs the scenario: in this process or in a watched child.
+
+    An FMU file is foreign native code, so by default it runs isolated; the
+    built-in plant is this project's own tested C and runs in-process (no
+    start-up cost, and a debugger sees it).
+    """
+    from fmu_ctrl.scenario import BUILTIN_PLANT
+
+    isolate = args.isolate
+    if isolate is None:
+        isolate = args.timeout is not None or scenario.plant.fmu != BUILTIN_PLANT
+    if not isolate:
+        if args.timeout is not None:
+            raise InputError("--timeout needs the FMU in a child process: drop --no-isolate")
+        from fmu_ctrl.master import simulate
+
+        return simulate
+    from functools import partial
+
+    from fmu_ctrl.isolation import DEFAULT_STALL_TIMEOUT, simulate_isolated
+
+    timeout = args.timeout if args.timeout is not None else DEFAULT_STALL_TIMEOUT
+    return partial(simulate_isolated, stall_timeout=timeout)
 
 
 class progress_bar:  # noqa: N801 - used like a function in a with-statement

@@ -53,12 +53,16 @@ class ArchiveFacts:
 
     Attributes
     ----------
+    model_name, guid : str
+        Attributes of ``fmiModelDescription``.
     model_identifiers : dict of str to str
         ``modelIdentifier`` per declared interface (``"ModelExchange"``...).
     binaries : tuple of str
         Interfaces whose shared library for this platform is in the archive.
     """
 
+    model_name: str
+    guid: str
     model_identifiers: dict[str, str]
     binaries: tuple[str, ...]
 
@@ -110,13 +114,18 @@ def check_fmu_archive(path: str | Path) -> ArchiveFacts:
                 if reason:
                     raise unusable(path, f"unsafe entry {info.filename!r}: {reason}")
             refuse_duplicates(path, entries)
-            identifiers = model_identifiers(path, read_model_description_bytes(path, archive))
+            root, identifiers = model_identifiers(path, read_model_description_bytes(path, archive))
     except zipfile.BadZipFile as exc:
         raise unusable(path, f"not a zip archive ({exc})") from None
     except OSError as exc:
         raise unusable(path, f"cannot read: {exc.strerror or exc}") from None
     names = {info.filename for info in entries}
-    return ArchiveFacts(identifiers, interfaces_with_binaries(path, identifiers, names))
+    return ArchiveFacts(
+        model_name=root.get("modelName", ""),
+        guid=root.get("guid", ""),
+        model_identifiers=identifiers,
+        binaries=interfaces_with_binaries(path, identifiers, names),
+    )
 
 
 def unusable(path: Path, reason: str) -> FmuError:
@@ -179,8 +188,8 @@ class _DoctypeFound(Exception):
     """Raised from inside expat to stop at a document type declaration."""
 
 
-def model_identifiers(path: Path, xml_bytes: bytes) -> dict[str, str]:
-    """Parse modelDescription.xml with expat; return ``modelIdentifier`` per interface.
+def model_identifiers(path: Path, xml_bytes: bytes) -> tuple[dict[str, str], dict[str, str]]:
+    """Parse modelDescription.xml with expat; return root attributes and identifiers.
 
     Parameters
     ----------
@@ -191,13 +200,17 @@ def model_identifiers(path: Path, xml_bytes: bytes) -> dict[str, str]:
 
     Returns
     -------
-    dict of str to str
+    root : dict of str to str
+        Attributes of the root element.
+    identifiers : dict of str to str
+        ``modelIdentifier`` per declared interface.
 
     Raises
     ------
     FmuError
         For a DTD, malformed XML, or no interface declared.
     """
+    root: dict[str, str] = {}
     found: dict[str, str] = {}
     depth = 0
     parser = xml.parsers.expat.ParserCreate()
@@ -208,6 +221,8 @@ def model_identifiers(path: Path, xml_bytes: bytes) -> dict[str, str]:
     def start(name: str, attributes: dict[str, str]) -> None:
         nonlocal depth
         depth += 1
+        if depth == 1:
+            root.update(attributes)
         # Interfaces are direct children of fmiModelDescription (depth 2).
         if depth == 2 and name in INTERFACES:
             found[name] = attributes.get("modelIdentifier", "")
@@ -235,7 +250,7 @@ def model_identifiers(path: Path, xml_bytes: bytes) -> dict[str, str]:
         # fmpy joins the identifier into the library's path: "../x" would load a foreign file.
         if not C_IDENTIFIER.fullmatch(identifier):
             raise unusable(path, f"{kind} modelIdentifier {identifier!r} is not a C identifier")
-    return found
+    return root, found
 
 
 def interfaces_with_binaries(

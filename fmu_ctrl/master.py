@@ -36,6 +36,7 @@ SOLVERS: dict[str, type[OdeSolver]] = {
 }
 
 Progress = Callable[[float], None]
+RowSink = Callable[[list[float]], None]
 
 
 @dataclass
@@ -207,7 +208,9 @@ def solver_statistics(solver: OdeSolver, steps: int) -> dict[str, int]:
     }
 
 
-def simulate(scenario: Scenario, progress: Progress | None = None) -> SimulationResult:
+def simulate(
+    scenario: Scenario, progress: Progress | None = None, on_row: RowSink | None = None
+) -> SimulationResult:
     """Run a scenario and return its results, complete or partial.
 
     Parameters
@@ -216,6 +219,8 @@ def simulate(scenario: Scenario, progress: Progress | None = None) -> Simulation
         The validated experiment.
     progress : callable, optional
         Called with the simulated time after each solver step.
+    on_row : callable, optional
+        Called with each results row as soon as it is sampled (isolation streams them).
 
     Returns
     -------
@@ -225,11 +230,14 @@ def simulate(scenario: Scenario, progress: Progress | None = None) -> Simulation
     controller = build_controller(scenario)
     with ModelExchangePlant(scenario.plant, scenario.joints) as plant:
         loop = ClosedLoop(plant, controller, scenario.reference)
-        return run_continuous(scenario, loop, progress)
+        return run_continuous(scenario, loop, progress, on_row)
 
 
 def run_continuous(
-    scenario: Scenario, loop: ClosedLoop, progress: Progress | None = None
+    scenario: Scenario,
+    loop: ClosedLoop,
+    progress: Progress | None = None,
+    on_row: RowSink | None = None,
 ) -> SimulationResult:
     """Integrate the closed loop with the scenario's solver, sampling on the output grid.
 
@@ -238,6 +246,8 @@ def run_continuous(
     scenario : Scenario
     loop : ClosedLoop
     progress : callable, optional
+    on_row : callable, optional
+        Called with each results row right after it is sampled.
 
     Returns
     -------
@@ -253,6 +263,8 @@ def run_continuous(
     try:
         y0 = loop.initial_state()
         rows.append(loop.sample(0.0, y0))
+        if on_row is not None:  # reliability hook: stream rows out of an isolated child
+            on_row(rows[-1])
         solver = SOLVERS[sim.solver](
             loop.derivative, 0.0, y0, sim.stop_time,
             rtol=sim.rtol, atol=sim.atol, max_step=sim.max_step,
@@ -269,6 +281,8 @@ def run_continuous(
                 while next_sample < len(grid) and grid[next_sample] <= solver.t:
                     t = float(grid[next_sample])
                     rows.append(loop.sample(t, interpolant(t)))
+                    if on_row is not None:
+                        on_row(rows[-1])
                     next_sample += 1
                     message = limit_violation(rows[-1], names, sim.limits, loop.n)
                     if message:

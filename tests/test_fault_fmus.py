@@ -2,6 +2,12 @@
 
 import csv
 import json
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
 from pathlib import Path
 
 import pytest
@@ -10,6 +16,17 @@ from fmu_ctrl.cli import main
 from fmu_ctrl.scenario import scenario_schema
 
 ROOT = Path(__file__).resolve().parent.parent
+
+
+# The same faults in-process and in a watched child: the child reports the same line.
+PLACES = [pytest.param("--no-isolate", id="in-process"), pytest.param("--isolate", id="isolated")]
+
+
+def cli_env() -> dict[str, str]:
+    """Environment for running this checkout's ``python -m fmu_ctrl``."""
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(ROOT), env.get("PYTHONPATH")]))
+    return env
 
 
 def fault_scenario(directory: Path, fmu: Path, stop_time: float = 3.0, **simulation) -> Path:
@@ -48,14 +65,64 @@ def assert_failed_at_one_second(tmp_path: Path, message_start: str, err: str) ->
     return summary
 
 
-def test_the_fault_free_build_runs_to_the_end(tmp_path, fault_fmu):
-    assert run(fault_scenario(tmp_path, fault_fmu("none"))) == 0
+@pytest.mark.parametrize("place", PLACES)
+def test_the_fault_free_build_runs_to_the_end(tmp_path, fault_fmu, place):
+    assert run(fault_scenario(tmp_path, fault_fmu("none")), place) == 0
     rows, summary = results(tmp_path)
     assert summary["status"] == "ok" and rows[-1][0] == 3.0
+    assert len(rows) == 301 and summary["solver_stats"]["nfev"] > 0
 
 
-def test_fmi2_error_from_get_derivatives(tmp_path, fault_fmu, capsys):
-    assert run(fault_scenario(tmp_path, fault_fmu("derivative_error"))) == 1
+def test_a_segfault_in_the_fmu_keeps_the_rows_so_far(tmp_path, fault_fmu, capsys, monkeypatch):
+    scratch = tmp_path / "scratch"
+    scratch.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(scratch))
+    started = time.monotonic()
+    assert run(fault_scenario(tmp_path, fault_fmu("segfault")), "--isolate") == 1
+    assert time.monotonic() - started < 30
+    assert_failed_at_one_second(
+        tmp_path, "FMU process killed by signal SIGSEGV at t = 0.9", capsys.readouterr().err
+    )
+    assert list(scratch.iterdir()) == []  # the dead child's extracted FMU is removed too
+
+
+def test_a_hang_in_the_fmu_is_ended_by_the_watchdog(tmp_path, fault_fmu, capsys, monkeypatch):
+    scratch = tmp_path / "scratch"
+    scratch.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(scratch))
+    started = time.monotonic()
+    assert run(fault_scenario(tmp_path, fault_fmu("hang")), "--timeout", "2") == 1
+    assert time.monotonic() - started < 30
+    assert_failed_at_one_second(
+        tmp_path,
+        "no progress for 2 s: watchdog killed the FMU process at t = 0.9",
+        capsys.readouterr().err,
+    )
+    assert list(scratch.iterdir()) == []
+
+
+def test_a_segfault_in_process_is_what_isolation_prevents(tmp_path, fault_fmu):
+    """Without the child, the whole program dies and nothing is written."""
+    scenario = fault_scenario(tmp_path, fault_fmu("segfault"))
+    proc = subprocess.run(
+        [sys.executable, "-m", "fmu_ctrl", "simulate", str(scenario), "--quiet", "--no-isolate"],
+        capture_output=True, text=True, timeout=60, env=cli_env(),
+    )  # fmt: skip
+    assert proc.returncode == -signal.SIGSEGV
+    assert not (tmp_path / "results").exists()
+
+
+def test_timeout_needs_isolation(tmp_path, fault_fmu, capsys):
+    scenario = fault_scenario(tmp_path, fault_fmu("none"))
+    assert run(scenario, "--no-isolate", "--timeout", "5") == 2
+    assert capsys.readouterr().err == (
+        "fmu-ctrl: error: --timeout needs the FMU in a child process: drop --no-isolate\n"
+    )
+
+
+@pytest.mark.parametrize("place", PLACES)
+def test_fmi2_error_from_get_derivatives(tmp_path, fault_fmu, capsys, place):
+    assert run(fault_scenario(tmp_path, fault_fmu("derivative_error")), place) == 1
     summary = assert_failed_at_one_second(
         tmp_path,
         "derivative_error_me.fmu: evaluating derivatives failed: fmi2GetDerivatives failed "
@@ -73,14 +140,16 @@ def test_fmi2_error_from_get_derivatives(tmp_path, fault_fmu, capsys):
         ("nan_output", "non-finite output q[2] = nan (status OK) at t = 1"),
     ],
 )
-def test_nan_with_status_ok_names_the_variable(tmp_path, fault_fmu, capsys, fault, what):
-    assert run(fault_scenario(tmp_path, fault_fmu(fault))) == 1
+@pytest.mark.parametrize("place", PLACES)
+def test_nan_with_status_ok_names_the_variable(tmp_path, fault_fmu, capsys, fault, what, place):
+    assert run(fault_scenario(tmp_path, fault_fmu(fault)), place) == 1
     assert_failed_at_one_second(tmp_path, f"{fault}_me.fmu: {what}", capsys.readouterr().err)
 
 
-def test_wrong_guid_is_refused_at_instantiation(tmp_path, fault_fmu, capsys):
+@pytest.mark.parametrize("place", PLACES)
+def test_wrong_guid_is_refused_at_instantiation(tmp_path, fault_fmu, capsys, place):
     fmu = fault_fmu("none", wrong_guid=True)
-    assert run(fault_scenario(tmp_path, fmu)) == 1
+    assert run(fault_scenario(tmp_path, fmu), place) == 1
     assert capsys.readouterr().err.splitlines() == [
         f"fmu-ctrl: error: {fmu.name}: fmi2Instantiate failed: Failed to instantiate model "
         "(FMU says: [logStatusError] fmi2Instantiate: wrong GUID "

@@ -1,0 +1,269 @@
+"""Run a simulation in a child process, so a crash or a hang in FMU code loses nothing.
+
+An FMU is native code.  A segfault in it kills the process that loaded it, and
+an endless loop in it never returns to the master's wall-time check.  With
+:func:`simulate_isolated` the FMU is loaded only in a child process; the child
+streams every results row and its simulated time to the parent through a pipe
+as it goes.  The parent never loads the FMU.  When the child dies by a signal,
+exits early, or stops reporting for ``stall_timeout`` seconds (a watchdog then
+kills it), the parent still holds every row sampled so far and returns them as
+a ``failed`` result naming the signal or the watchdog and the last simulated
+time.
+
+The child is started with the ``spawn`` method: a fresh interpreter that
+inherits no threads (the progress bar has one; ``fork`` with threads can
+deadlock) and no loaded libraries.  It ignores SIGINT, so a Ctrl-C in the
+terminal, which reaches the whole process group, is handled by the parent
+alone: the parent kills the child and returns the rows as ``interrupted``.
+"""
+
+import copyreg
+import math
+import multiprocessing
+import multiprocessing.connection
+import shutil
+import signal
+import tempfile
+import time
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Any
+
+from fmu_ctrl.exceptions import FmuCtrlError, FmuError, InputError, SimulationError
+from fmu_ctrl.fmu_archive import check_fmu_archive
+from fmu_ctrl.master import (
+    Progress,
+    SimulationResult,
+    build_controller,
+    column_names,
+    rows_to_array,
+)
+from fmu_ctrl.plant import FmuIdentity, file_sha256, plant_fmu_path
+from fmu_ctrl.scenario import Scenario
+
+#: Default seconds without any report from the child before the watchdog kills it.
+DEFAULT_STALL_TIMEOUT = 60.0
+
+#: How often the parent wakes up to check the child and the clocks [s].
+POLL_INTERVAL = 0.1
+
+
+def read_only_mapping(items: dict[str, Any]) -> MappingProxyType:
+    """Rebuild a read-only mapping on the other side of the pipe."""
+    return MappingProxyType(items)
+
+
+# Scenario holds read-only mappings (MappingProxyType), which pickle cannot
+# handle (the type is not importable by name): send them as plain dicts.
+copyreg.pickle(MappingProxyType, lambda proxy: (read_only_mapping, (dict(proxy),)))
+
+
+@dataclass
+class _Stream:
+    """What the parent has received from the child so far."""
+
+    rows: list[list[float]] = field(default_factory=list)
+    time: float = 0.0
+    result: SimulationResult | None = None
+    error: FmuCtrlError | None = None
+
+
+def simulate_isolated(
+    scenario: Scenario,
+    progress: Progress | None = None,
+    stall_timeout: float = DEFAULT_STALL_TIMEOUT,
+) -> SimulationResult:
+    """Run :func:`fmu_ctrl.master.simulate` in a child process under a watchdog.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    progress : callable, optional
+        Called in the parent with the child's simulated time.
+    stall_timeout : float
+        Seconds without any report from the child (progress or a row) after
+        which it is killed.  Independently, a child still running
+        ``stall_timeout`` seconds past ``limits.max_wall_time`` is killed too
+        (the master stops itself at that limit, so this only catches a child
+        that does not).
+
+    Returns
+    -------
+    SimulationResult
+        The child's own result, or one built from the streamed rows when the
+        child died, was killed or was interrupted.
+
+    Raises
+    ------
+    FmuError
+        For an unusable FMU (checked here before the child starts, or reported by it).
+    SimulationError
+        For any other error the child reported before it started running.
+    """
+    path = plant_fmu_path(scenario.plant)
+    check_fmu_archive(path)  # fail fast, exit status 2, before spawning anything
+    context = multiprocessing.get_context("spawn")
+    receiver, sender = context.Pipe(duplex=False)
+    workdir = tempfile.mkdtemp(prefix="fmu-ctrl-isolated-")
+    child = context.Process(
+        target=child_main, args=(scenario, sender, workdir), name="fmu-ctrl-fmu", daemon=True
+    )
+    stream = _Stream()
+    started = time.perf_counter()
+    try:
+        child.start()
+        sender.close()  # the child holds the only writing end: EOF when it dies
+        hard_limit = scenario.simulation.limits.max_wall_time + stall_timeout
+        status, message = watch(child, receiver, stream, progress, stall_timeout, hard_limit)
+    except KeyboardInterrupt:
+        status, message = "interrupted", "interrupted by the user"
+    finally:
+        # A child that delivered its result is exiting by itself: give it a moment.
+        stop_child(child, grace=2.0 if stream.result or stream.error else 0.0)
+        receiver.close()
+        # A killed child cannot remove its extracted FMU: its temp folder is this one.
+        shutil.rmtree(workdir, ignore_errors=True)
+    if stream.result is not None and status == "ok":
+        return stream.result
+    if stream.error is not None and status == "ok":
+        raise stream.error
+    return partial_result(scenario, path, stream, status, message, time.perf_counter() - started)
+
+
+def child_main(
+    scenario: Scenario, sender: multiprocessing.connection.Connection, workdir: str
+) -> None:
+    """Body of the child process: simulate, streaming rows and time to the parent.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    sender : Connection
+        Writing end of the pipe to the parent.
+    workdir : str
+        Folder for the child's temporary files (the parent removes it).
+    """
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # interrupts are the parent's to handle
+    tempfile.tempdir = workdir
+    from fmu_ctrl.master import simulate
+
+    last = [-math.inf]
+
+    def report_time(t: float) -> None:
+        if t != last[0]:
+            last[0] = t
+            sender.send(("time", t))
+
+    try:
+        result = simulate(
+            scenario, progress=report_time, on_row=lambda row: sender.send(("row", row))
+        )
+    except FmuCtrlError as exc:
+        sender.send(("error", isinstance(exc, InputError), str(exc)))
+    else:
+        sender.send(("result", result))
+    sender.close()
+
+
+def watch(
+    child: Any,
+    receiver: multiprocessing.connection.Connection,
+    stream: _Stream,
+    progress: Progress | None,
+    stall_timeout: float,
+    hard_limit: float,
+) -> tuple[str, str]:
+    """Collect the child's reports until it finishes, dies or the watchdog fires.
+
+    Returns
+    -------
+    status, message : str
+        ``("ok", "")`` when the child delivered its result or error, else
+        ``("failed", why)``.
+    """
+    started = last_report = time.perf_counter()
+    while True:
+        if receiver.poll(POLL_INTERVAL):
+            try:
+                message = receiver.recv()
+            except EOFError:  # the child is gone; its exit code says why
+                return "failed", death_message(child, stream.time)
+            last_report = time.perf_counter()
+            if take(message, stream, progress):
+                return "ok", ""
+            continue
+        now = time.perf_counter()
+        if not child.is_alive():
+            return "failed", death_message(child, stream.time)
+        if now - last_report > stall_timeout:
+            child.kill()
+            return "failed", (
+                f"no progress for {stall_timeout:g} s: watchdog killed the FMU process "
+                f"at t = {stream.time:.6g} s"
+            )
+        if now - started > hard_limit:
+            child.kill()
+            return "failed", (
+                f"still running {hard_limit:g} s after the start: watchdog killed the FMU "
+                f"process at t = {stream.time:.6g} s"
+            )
+
+
+def take(message: tuple, stream: _Stream, progress: Progress | None) -> bool:
+    """Record one report from the child; return whether it was the last one."""
+    kind = message[0]
+    if kind == "row":
+        stream.rows.append(message[1])
+    elif kind == "time":
+        stream.time = message[1]
+        if progress is not None:
+            progress(stream.time)
+    elif kind == "result":
+        stream.result = message[1]
+        return True
+    elif kind == "error":
+        _, is_input, text = message
+        stream.error = FmuError(text) if is_input else SimulationError(text)
+        return True
+    return False
+
+
+def death_message(child: Any, t: float) -> str:
+    """Return how the child ended, e.g. ``FMU process killed by signal SIGSEGV at t = 1 s``."""
+    child.join(5.0)
+    code = child.exitcode
+    if code is not None and code < 0:
+        try:
+            name = signal.Signals(-code).name
+        except ValueError:
+            name = f"signal {-code}"
+        return f"FMU process killed by signal {name} at t = {t:.6g} s"
+    return f"FMU process exited with status {code} before reporting a result at t = {t:.6g} s"
+
+
+def stop_child(child: Any, grace: float) -> None:
+    """Kill the child if it still runs after `grace` seconds, and reap it."""
+    if child.pid is None:  # never started
+        return
+    child.join(grace)
+    if child.is_alive():
+        child.kill()
+    child.join(5.0)
+
+
+def partial_result(
+    scenario: Scenario, path: Any, stream: _Stream, status: str, message: str, wall: float
+) -> SimulationResult:
+    """Return a result made of the rows the child streamed before it ended."""
+    names = column_names(scenario.joints, bool(scenario.plant.torques))
+    facts = check_fmu_archive(path)
+    return SimulationResult(
+        data=rows_to_array(stream.rows, names),
+        status=status,
+        message=message,
+        end_time=stream.rows[-1][0] if stream.rows else 0.0,
+        solver_stats={},
+        wall_time=wall,
+        fmu=FmuIdentity(str(path), facts.model_name, facts.guid, file_sha256(path)),
+        controller=build_controller(scenario),
+    )
