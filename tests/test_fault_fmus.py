@@ -104,9 +104,11 @@ def test_a_hang_in_the_fmu_is_ended_by_the_watchdog(tmp_path, fault_fmu, capsys,
 def test_a_segfault_in_process_is_what_isolation_prevents(tmp_path, fault_fmu):
     """Without the child, the whole program dies and nothing is written."""
     scenario = fault_scenario(tmp_path, fault_fmu("segfault"))
+    scratch = tmp_path / "scratch"  # the dead process's extracted FMU stays here
+    scratch.mkdir()
     proc = subprocess.run(
         [sys.executable, "-m", "fmu_ctrl", "simulate", str(scenario), "--quiet", "--no-isolate"],
-        capture_output=True, text=True, timeout=60, env=cli_env(),
+        capture_output=True, text=True, timeout=60, env=cli_env() | {"TMPDIR": str(scratch)},
     )  # fmt: skip
     assert proc.returncode == -signal.SIGSEGV
     assert not (tmp_path / "results").exists()

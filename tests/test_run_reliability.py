@@ -2,8 +2,15 @@
 
 import csv
 import json
+import os
+import signal
+import subprocess
+import sys
+import tempfile
 import time
 from pathlib import Path
+
+import pytest
 
 from fmu_ctrl.cli import main
 
@@ -36,9 +43,13 @@ def test_mixed_sign_kappa_ends_as_diverged_within_30_s(tmp_path, plant_fmu_path,
 
 def test_same_scenario_twice_gives_byte_identical_results(tmp_path, plant_fmu_path):
     """Only the wall-clock figures, all under the one key ``timing``, may differ."""
+    doc = json.loads((SCENARIOS / "paper.json").read_text())
+    doc["output"]["figures"] = False  # not compared: the numbers are
+    scenario = tmp_path / "paper.json"
+    scenario.write_text(json.dumps(doc))
     outputs = [tmp_path / "a", tmp_path / "b"]
     for out in outputs:
-        assert main(["simulate", str(SCENARIOS / "paper.json"), "--out", str(out), "--quiet"]) == 0
+        assert main(["simulate", str(scenario), "--out", str(out), "--quiet"]) == 0
     a, b = outputs
     assert (a / "results.csv").read_bytes() == (b / "results.csv").read_bytes()
     summaries = [json.loads((out / "summary.json").read_text()) for out in outputs]
@@ -49,3 +60,88 @@ def test_same_scenario_twice_gives_byte_identical_results(tmp_path, plant_fmu_pa
     lines = [(out / "summary.json").read_text().splitlines() for out in outputs]
     differing = [x for x, y in zip(*lines, strict=True) if x != y]
     assert all('"wall_time_s"' in line for line in differing)
+
+
+def cli_env(**extra: str) -> dict[str, str]:
+    """Environment for running this checkout's ``python -m fmu_ctrl``."""
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(ROOT), env.get("PYTHONPATH")]))
+    return env | extra
+
+
+@pytest.mark.parametrize(
+    ("signum", "flags"),
+    [
+        pytest.param(signal.SIGTERM, [], id="SIGTERM"),
+        pytest.param(signal.SIGINT, [], id="SIGINT"),
+        pytest.param(signal.SIGTERM, ["--isolate"], id="SIGTERM-isolated"),
+    ],
+)
+def test_a_signal_mid_run_leaves_complete_files_marked_interrupted(
+    tmp_path, plant_fmu_path, signum, flags
+):
+    out, scratch = tmp_path / "out", tmp_path / "scratch"
+    scratch.mkdir()
+    doc = json.loads((SCENARIOS / "paper.json").read_text())
+    doc["output"]["figures"] = False  # figures take seconds and add nothing here
+    scenario = tmp_path / "paper.json"
+    scenario.write_text(json.dumps(doc))
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "fmu_ctrl", "simulate", str(scenario),
+         "--stop-time", "1000", "--out", str(out), "--quiet", *flags],
+        env=cli_env(TMPDIR=str(scratch)), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+        text=True,
+    )  # fmt: skip
+    try:
+        # The extracted FMU binary appears once the plant is instantiated: the run is on.
+        deadline = time.monotonic() + 60
+        while not any(scratch.rglob("*.so")) and time.monotonic() < deadline:
+            assert proc.poll() is None, proc.communicate()
+            time.sleep(0.05)
+        time.sleep(1.0)
+        proc.send_signal(signum)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        proc.kill()
+    assert proc.returncode == 130, err
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "interrupted"
+    assert summary["message"].startswith("interrupted by the user")
+    rows = read_csv_rows(out / "results.csv")
+    assert len(rows) - 1 == summary["samples"] > 1
+    assert all(len(row) == len(rows[0]) for row in rows)
+    assert float(rows[-1][0]) == summary["end_time"] < 1000
+    # Both files, and no .part leftovers of an interrupted write.
+    assert sorted(p.name for p in out.iterdir()) == ["results.csv", "summary.json"]
+    assert list(scratch.iterdir()) == []  # extracted FMU removed
+    assert "fmu-ctrl: interrupted: interrupted by the user" in err
+
+
+def resident_bytes() -> int:
+    """Resident set size of this process (Linux /proc/self/statm)."""
+    return int(Path("/proc/self/statm").read_text().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+
+
+@pytest.mark.skipif(not Path("/proc/self/statm").exists(), reason="needs Linux /proc")
+def test_500_instantiate_free_cycles_leak_neither_memory_nor_folders(
+    tmp_path, plant_fmu_path, monkeypatch
+):
+    """Each cycle extracts, loads, instantiates, terminates, frees and deletes the FMU.
+
+    Measured: about 2 MB of growth over cycles 50..500 (allocator noise and
+    the loader's bookkeeping); a leaked instance or library would cost far more.
+    """
+    from fmu_ctrl.plant import ModelExchangePlant
+    from fmu_ctrl.scenario import load_scenario
+
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    plant_config = load_scenario(SCENARIOS / "paper.json").plant
+    baseline = 0
+    for cycle in range(500):
+        with ModelExchangePlant(plant_config, 2) as plant:
+            assert plant.states()[0] == pytest.approx(1.5707963267948966)
+        if cycle == 49:
+            baseline = resident_bytes()
+    growth = resident_bytes() - baseline
+    assert growth < 10 * 2**20, f"RSS grew by {growth / 2**20:.1f} MB over 450 cycles"
+    assert list(tmp_path.iterdir()) == []
