@@ -188,13 +188,20 @@ def print_run_summary(result: "SimulationResult", directory: Path, written: list
 
 
 def run_validate(args: argparse.Namespace) -> int:
-    """Run ``fmu-ctrl validate``: one line per file, status 2 if any is bad."""
-    from fmu_ctrl.scenario import load_scenario
+    """Run ``fmu-ctrl validate``: one line per file, status 2 if any is bad.
+
+    An FMU file the scenario names is checked too (archive safety, binary for
+    this platform), without extracting or loading it.
+    """
+    from fmu_ctrl.fmu_archive import check_fmu_archive
+    from fmu_ctrl.scenario import BUILTIN_PLANT, load_scenario
 
     status = EXIT_OK
     for path in args.scenarios:
         try:
-            load_scenario(path)
+            scenario = load_scenario(path)
+            if scenario.plant.fmu != BUILTIN_PLANT:
+                check_fmu_archive(scenario.plant.fmu)
         except InputError as exc:
             print(f"fmu-ctrl: error: {exc}", file=sys.stderr)
             status = EXIT_INPUT

@@ -59,3 +59,16 @@ def test_shipped_scenarios_validate(name, monkeypatch, capsys):
     monkeypatch.chdir(ROOT)
     assert main(["validate", f"scenarios/{name}"]) == 0
     assert capsys.readouterr().out == f"scenarios/{name}: ok\n"
+
+
+def test_validate_checks_the_fmu_archive_without_extracting(tmp_path, capsys):
+    (tmp_path / "plant.fmu").write_text("not a zip")
+    doc = json.loads((ROOT / "scenarios" / "paper.json").read_text())
+    doc["plant"]["fmu"] = "plant.fmu"
+    scenario = tmp_path / "vendor.json"
+    scenario.write_text(json.dumps(doc))
+    assert main(["validate", str(scenario)]) == 2
+    assert capsys.readouterr().err == (
+        f"fmu-ctrl: error: {tmp_path / 'plant.fmu'}: not a usable FMU: "
+        "not a zip archive (File is not a zip file)\n"
+    )
