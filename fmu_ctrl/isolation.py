@@ -191,10 +191,10 @@ def watch(
             last_report = time.perf_counter()
             if take(message, stream, progress):
                 return "ok", ""
-            continue
-        now = time.perf_counter()
-        if not child.is_alive():
+        elif not child.is_alive():
             return "failed", death_message(child, stream.time)
+        # Checked on every pass: a child that never stops reporting must not starve it.
+        now = time.perf_counter()
         if now - last_report > stall_timeout:
             child.kill()
             return "failed", (

@@ -1,0 +1,67 @@
+"""The isolation watchdog and the trip of a scenario through the pipe, without an FMU."""
+
+import multiprocessing
+import pickle
+import threading
+import time
+from pathlib import Path
+
+from fmu_ctrl.isolation import _Stream, watch
+from fmu_ctrl.scenario import load_scenario
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+class FakeChild:
+    """Stands in for the child process: a thread that reports a growing time until killed."""
+
+    def __init__(self, sender, report: bool) -> None:
+        self.killed = threading.Event()
+        self._thread = threading.Thread(target=self._run, args=(sender, report), daemon=True)
+        self._thread.start()
+
+    def _run(self, sender, report: bool) -> None:
+        t = 0.0
+        while not self.killed.is_set():
+            if report:
+                t += 0.001
+                sender.send(("time", t))
+            time.sleep(0.01)
+
+    def is_alive(self) -> bool:
+        return not self.killed.is_set()
+
+    def kill(self) -> None:
+        self.killed.set()
+
+
+def test_a_child_that_reports_but_never_ends_is_killed_at_the_hard_limit():
+    receiver, sender = multiprocessing.Pipe(duplex=False)
+    child = FakeChild(sender, report=True)
+    stream = _Stream()
+    started = time.monotonic()
+    status, message = watch(child, receiver, stream, None, stall_timeout=30, hard_limit=0.5)
+    assert 0.5 <= time.monotonic() - started < 5
+    assert child.killed.is_set() and status == "failed"
+    assert message.startswith("still running 0.5 s after the start: watchdog killed the FMU ")
+    assert message.endswith(f"process at t = {stream.time:.6g} s") and stream.time > 0
+
+
+def test_a_silent_child_is_killed_after_the_stall_timeout():
+    receiver, sender = multiprocessing.Pipe(duplex=False)
+    child = FakeChild(sender, report=False)
+    status, message = watch(child, receiver, _Stream(), None, stall_timeout=0.3, hard_limit=30)
+    assert child.killed.is_set()
+    assert (status, message) == (
+        "failed",
+        "no progress for 0.3 s: watchdog killed the FMU process at t = 0 s",
+    )
+
+
+def test_a_scenario_survives_the_pipe():
+    """Scenario holds read-only mappings, which pickle refuses unless isolation registers them."""
+    scenario = load_scenario(ROOT / "scenarios" / "paper.json")
+    copy = pickle.loads(pickle.dumps(scenario))
+    assert dict(copy.plant.parameters) == dict(scenario.plant.parameters)
+    assert copy.content_hash == scenario.content_hash
+    assert (copy.reference.amplitude == scenario.reference.amplitude).all()
