@@ -160,9 +160,9 @@ def test_wrong_guid_is_refused_at_instantiation(tmp_path, fault_fmu, capsys, pla
     assert not (tmp_path / "results").exists()  # nothing ran, so nothing is written
 
 
+SCHEMA = scenario_schema()["properties"]
 SAMPLED_MODES = [
-    m for m in scenario_schema()["properties"]["simulation"]["properties"]["mode"]["enum"]
-    if m != "continuous"
+    m for m in SCHEMA["simulation"]["properties"]["mode"]["enum"] if m != "continuous"
 ]  # fmt: skip
 
 
@@ -177,7 +177,15 @@ def test_do_step_discard_does_not_retry_forever(tmp_path, fault_fmu, capsys):
     The master should read fmi2LastSuccessfulTime, retry at most a few times,
     then end as failed naming fmi2DoStep and the time.
     """
-    scenario = fault_scenario(tmp_path, fault_fmu("discard", "cs"), mode=SAMPLED_MODES[0])
+    # Only the keys the schema knows: written before the sampled mode's exact fields were known.
+    sampled = {"mode": SAMPLED_MODES[0]}
+    if "period" in SCHEMA["simulation"]["properties"]:
+        sampled["period"] = 1e-3
+    scenario = fault_scenario(tmp_path, fault_fmu("discard", "cs"), **sampled)
+    if "interface" in SCHEMA["plant"]["properties"]:
+        doc = json.loads(scenario.read_text())
+        doc["plant"]["interface"] = "co_simulation"
+        scenario.write_text(json.dumps(doc))
     assert run(scenario, "--timeout", "20") == 1
     rows, summary = results(tmp_path)
     assert summary["status"] == "failed"
