@@ -27,6 +27,7 @@ from scipy.integrate import BDF, DOP853, LSODA, RK23, RK45, OdeSolver, Radau, od
 from fmu_ctrl.controller import ControlTerms, NussbaumPID
 from fmu_ctrl.estimation import BackwardDifference, FilteredDerivative, SampledFilteredDerivative
 from fmu_ctrl.exceptions import SimulationError
+from fmu_ctrl.guards import refuse_non_finite
 from fmu_ctrl.nussbaum import nussbaum_function
 from fmu_ctrl.plant import CoSimulationPlant, FmuIdentity, ModelExchangePlant, PlantFMU, open_plant
 from fmu_ctrl.rbf import RBFNetwork
@@ -214,6 +215,7 @@ class ClosedLoop:
         self.nc = controller.state_size
         self.filter = FilteredDerivative(estimator.cutoff_hz) if estimator else None
         self._dy = np.empty(self.nx + self.nc + (self.n if self.filter else 0))
+        self.fmu_name = plant.path.name
 
     def initial_state(self) -> np.ndarray:
         """Return y(0): the FMU's initial states, the controller's, the filter's at rest."""
@@ -228,6 +230,7 @@ class ClosedLoop:
         """Return q, q_dot (measured or filtered) and the raw measurement vector at (t, y)."""
         n, nx = self.n, self.nx
         measured = self.plant.evaluate_outputs(t, y[:nx])
+        refuse_non_finite(measured, self.plant.measured_names, "output", self.fmu_name, t, [y[:nx]])
         q = measured[:n]
         if self.filter is None:
             return q, measured[n : 2 * n], measured
@@ -244,6 +247,8 @@ class ClosedLoop:
         if self.filter is not None:
             dy[nx + nc :] = qd
         dy[:nx] = self.plant.derivatives(u)
+        refuse_non_finite(dy[:nx], self.plant.derivative_names, "derivative", self.fmu_name, t,
+                          [y[:nx], u])  # fmt: skip
         return dy
 
     def sample(self, t: float, y: np.ndarray) -> list[float]:

@@ -38,6 +38,7 @@ from fmpy.fmi2 import (
 from fmpy.model_description import ModelDescription, ScalarVariable
 
 from fmu_ctrl.exceptions import FmuError, SimulationError
+from fmu_ctrl.fmu_archive import check_fmu_archive
 from fmu_ctrl.interface import FmuInterface, FmuVariable
 from fmu_ctrl.scenario import CO_SIMULATION, MODEL_EXCHANGE, PlantConfig, Signal
 
@@ -116,6 +117,9 @@ def file_sha256(path: Path) -> str:
 def model_description_of(path: Path) -> ModelDescription:
     """Read an FMU's model description, turning fmpy's failures into one-line errors.
 
+    The archive is checked first (:func:`fmu_ctrl.fmu_archive.check_fmu_archive`):
+    fmpy must never open, parse or extract an unsafe zip.
+
     Parameters
     ----------
     path : Path
@@ -125,6 +129,7 @@ def model_description_of(path: Path) -> ModelDescription:
     -------
     fmpy.model_description.ModelDescription
     """
+    check_fmu_archive(path)
     try:
         return read_model_description(str(path), validate=True)
     except Exception as exc:  # fmpy raises bare Exception and lxml/zipfile errors
@@ -323,6 +328,8 @@ class PlantFMU:
         measured = (*config.positions, *config.velocities, *config.torques)
         self.measured_names = tuple(s.name for s in measured)
         self.has_velocities = bool(config.velocities)
+        # FMI names of what derivatives() returns, so a NaN can be named.
+        self.derivative_names = tuple(d.variable.name for d in self.description.derivatives)
         self.has_torques = bool(config.torques)
         self._vr_u = self._value_references(config.inputs, ("input",), "plant.inputs")
         fields = [
