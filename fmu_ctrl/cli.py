@@ -15,7 +15,10 @@ from fmu_ctrl import __version__
 from fmu_ctrl.exceptions import FmuCtrlError, InputError
 
 if TYPE_CHECKING:
+    from collections.abc import Callable
+
     from fmu_ctrl.master import SimulationResult
+    from fmu_ctrl.scenario import Scenario
 
 EXIT_OK, EXIT_FAILED, EXIT_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
 
@@ -34,6 +37,16 @@ def build_parser() -> argparse.ArgumentParser:
     simulate.add_argument("--out", type=Path, help="output folder (default: the scenario's)")
     simulate.add_argument("--stop-time", type=positive_float, help="override the stop time [s]")
     simulate.add_argument("--quiet", action="store_true", help="no progress bar, no summary")
+    simulate.add_argument(
+        "--isolate", action=argparse.BooleanOptionalAction, default=None,
+        help="load the FMU in a child process under a watchdog, so a crash or hang in it "
+        "keeps the results so far (default: on for FMU files, off for the built-in plant)",
+    )  # fmt: skip
+    simulate.add_argument(
+        "--timeout", type=positive_float, metavar="SECONDS",
+        help="watchdog: kill the FMU process after this long without progress "
+        "(default 60; implies --isolate)",
+    )  # fmt: skip
     simulate.set_defaults(handler=run_simulate)
 
     inspect = commands.add_parser("inspect", help="show an FMU's interface and a plant block")
@@ -52,9 +65,19 @@ def build_parser() -> argparse.ArgumentParser:
         metavar=("MMIN", "MMAX"),
         help="inertia range [kg m^2] (default: the scenario's or built-in arm's)",
     )
+    check.add_argument(
+        "--k-eff",
+        type=Path,
+        metavar="RESULTS_CSV",
+        help="check a run's recorded K(t) (e.g. the continuous run) against K_max(h)",
+    )
     check.add_argument("--report", type=Path, help="write a Markdown review (PNGs beside it)")
     check.add_argument("--json", action="store_true", help="print the review as JSON")
     check.set_defaults(handler=run_check_gains)
+
+    validate = commands.add_parser("validate", help="check scenario files without running them")
+    validate.add_argument("scenarios", type=Path, nargs="+", metavar="SCENARIO")
+    validate.set_defaults(handler=run_validate)
 
     build = commands.add_parser("build-plant", help="build the built-in plant FMU")
     build.add_argument("-o", "--output", type=Path, required=True, help="FMU file to write")
@@ -95,7 +118,7 @@ def command_line_number(flag: str, text: str | None) -> float | None:
 
 def run_check_gains(args: argparse.Namespace) -> int:
     """Run ``fmu-ctrl check-gains``: exit 0 when every check passes, 1 when one fails."""
-    from fmu_ctrl.design import design_request
+    from fmu_ctrl.design import design_request, recorded_gain_trace
     from fmu_ctrl.review import json_text, text_review, write_report
     from fmu_ctrl.stability import review_gains
 
@@ -112,7 +135,8 @@ def run_check_gains(args: argparse.Namespace) -> int:
         unlinked=unlinked if unlinked[0] is not None else None,
         inertia=inertia, period=n["--period"],
     )  # fmt: skip
-    review = review_gains(request.gains, request.inertia_range, request.period)
+    trace = recorded_gain_trace(args.k_eff) if args.k_eff is not None else None
+    review = review_gains(request.gains, request.inertia_range, request.period, trace)
     print(json_text(request, review) if args.json else text_review(request, review), end="")
     if args.report is not None:
         written = write_report(request, review, args.report)
@@ -123,7 +147,7 @@ def run_check_gains(args: argparse.Namespace) -> int:
 
 def run_simulate(args: argparse.Namespace) -> int:
     """Run ``fmu-ctrl simulate``."""
-    from fmu_ctrl.master import simulate
+    from fmu_ctrl.interrupts import interrupts_deferred, sigterm_as_keyboard_interrupt
     from fmu_ctrl.output import write_outputs
     from fmu_ctrl.scenario import load_scenario
 
@@ -134,9 +158,12 @@ def run_simulate(args: argparse.Namespace) -> int:
         simulation = replace(scenario.simulation, stop_time=stop, output_interval=interval)
         scenario = replace(scenario, simulation=simulation)
     directory = args.out if args.out is not None else scenario.output.directory
-    with progress_bar(scenario.simulation.stop_time, args.quiet) as progress:
-        result = simulate(scenario, progress)
-    written = write_outputs(result, scenario, directory)
+    run = run_function(args, scenario)
+    with sigterm_as_keyboard_interrupt(), progress_bar(scenario.simulation.stop_time,
+                                                       args.quiet) as progress:  # fmt: skip
+        result = run(scenario, progress)
+    with interrupts_deferred():  # never half the files: summary.json is written last
+        written = write_outputs(result, scenario, directory)
     if not args.quiet:
         print_run_summary(result, directory, written)
     if result.status != "ok":
@@ -144,6 +171,32 @@ def run_simulate(args: argparse.Namespace) -> int:
         where = f"results up to t = {result.end_time:g} s are in {directory}"
         print(f"fmu-ctrl: {where}", file=sys.stderr)
     return {"ok": EXIT_OK, "interrupted": EXIT_INTERRUPTED}.get(result.status, EXIT_FAILED)
+
+
+def run_function(
+    args: argparse.Namespace, scenario: "Scenario"
+) -> "Callable[..., SimulationResult]":
+    """Return the function that runs the scenario: in this process or in a watched child.
+
+    An FMU file is foreign native code, so by default it runs isolated; the
+    built-in plant is this project's own tested C and runs in-process (no
+    start-up cost, and a debugger sees it).
+    """
+    isolate = args.isolate
+    if isolate is None:
+        isolate = args.timeout is not None or scenario.plant.builtin_model is None
+    if not isolate:
+        if args.timeout is not None:
+            raise InputError("--timeout needs the FMU in a child process: drop --no-isolate")
+        from fmu_ctrl.master import simulate
+
+        return simulate
+    from functools import partial
+
+    from fmu_ctrl.isolation import DEFAULT_STALL_TIMEOUT, simulate_isolated
+
+    timeout = args.timeout if args.timeout is not None else DEFAULT_STALL_TIMEOUT
+    return partial(simulate_isolated, stall_timeout=timeout)
 
 
 class progress_bar:  # noqa: N801 - used like a function in a with-statement
@@ -226,6 +279,29 @@ def run_inspect(args: argparse.Namespace) -> int:
         raise InputError(f"{args.fmu}: no such FMU file")
     print(interface_report(read_interface(args.fmu)))
     return EXIT_OK
+
+
+def run_validate(args: argparse.Namespace) -> int:
+    """Run ``fmu-ctrl validate``: one line per file, status 2 if any is bad.
+
+    An FMU file the scenario names is checked too (archive safety, binary for
+    this platform), without extracting or loading it.
+    """
+    from fmu_ctrl.fmu_archive import check_fmu_archive
+    from fmu_ctrl.scenario import load_scenario
+
+    status = EXIT_OK
+    for path in args.scenarios:
+        try:
+            scenario = load_scenario(path)
+            if scenario.plant.builtin_model is None:
+                check_fmu_archive(scenario.plant.fmu)
+        except InputError as exc:
+            print(f"fmu-ctrl: error: {exc}", file=sys.stderr)
+            status = EXIT_INPUT
+        else:
+            print(f"{path}: ok")
+    return status
 
 
 def run_build_plant(args: argparse.Namespace) -> int:

@@ -27,6 +27,7 @@ from scipy.integrate import BDF, DOP853, LSODA, RK23, RK45, OdeSolver, Radau, od
 from fmu_ctrl.controller import ControlTerms, NussbaumPID
 from fmu_ctrl.estimation import BackwardDifference, FilteredDerivative, SampledFilteredDerivative
 from fmu_ctrl.exceptions import SimulationError
+from fmu_ctrl.guards import refuse_non_finite
 from fmu_ctrl.nussbaum import nussbaum_function
 from fmu_ctrl.plant import CoSimulationPlant, FmuIdentity, ModelExchangePlant, PlantFMU, open_plant
 from fmu_ctrl.rbf import RBFNetwork
@@ -213,6 +214,7 @@ class ClosedLoop:
         self.nx = plant.state_count
         self.nc = controller.state_size
         self.filter = FilteredDerivative(estimator.cutoff_hz) if estimator else None
+        self.fmu_name = plant.path.name
 
     def initial_state(self) -> np.ndarray:
         """Return y(0): the FMU's initial states, the controller's, the filter's at rest."""
@@ -227,6 +229,7 @@ class ClosedLoop:
         """Return q and q_dot (measured or filtered) at (t, y)."""
         n, nx = self.n, self.nx
         measured = self.plant.evaluate_outputs(t, y[:nx])
+        refuse_non_finite(measured, self.plant.measured_names, "output", self.fmu_name, t, [y[:nx]])
         q = measured[:n]
         if self.filter is None:
             return q, measured[n : 2 * n]
@@ -243,7 +246,10 @@ class ClosedLoop:
         q, qd = self.measure(t, y)
         q_ref, qd_ref = self.reference.evaluate_floats(t)
         u, dxi = self.controller.evaluate(y[nx : nx + nc].tolist(), q, qd, q_ref, qd_ref)
-        dy = self.plant.derivatives(u) + dxi
+        dx = self.plant.derivatives(u)
+        refuse_non_finite(dx, self.plant.derivative_names, "derivative", self.fmu_name, t,
+                          [y[:nx], u])  # fmt: skip
+        dy = dx + dxi
         if self.filter is not None:
             dy += qd
         return np.array(dy)

@@ -74,7 +74,10 @@ def test_missing_platform_binary_is_one_line(tmp_path, plant_fmu_path):
             if not item.filename.startswith("binaries/"):
                 dst.writestr(item, src.read(item))
     message = preflight_error(tmp_path, stripped)
-    assert "no binary for linux64 (binaries/linux64/TwoLinkArm.so; has: none)" in message
+    assert message.endswith(
+        "no binary for linux64 (looked for binaries/linux64/TwoLinkArm.so; "
+        "binaries in the FMU: none)"
+    )
 
 
 def test_input_scale_reverses_the_command(tmp_path, plant_fmu_path):
