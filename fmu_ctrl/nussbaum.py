@@ -8,6 +8,7 @@ plain function of a scalar or an array; scenarios refer to them by name.
 
 import math
 from collections.abc import Callable
+from functools import partial
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -75,13 +76,37 @@ NUSSBAUM_FUNCTIONS: dict[str, NussbaumFunction] = {
 
 
 # Scalar twins for the controller's hot path: the same operations on Python floats
-# (a numpy call on a 0-d array costs ~1 us).  math's cos and sqrt are correctly
-# rounded or nearly so, as numpy's are; the tests hold each twin to its array form.
+# (a numpy call on a 0-d array costs ~1 us).  math's cos, sin, exp and sqrt are
+# correctly rounded or nearly so, as numpy's are; the tests hold each twin to its
+# array form.  Named functions, not lambdas, so a controller pickles (isolation
+# sends results, controller included, from a child process).
+
+
+def zeta2_cos_scalar(zeta: float) -> float:
+    """Return :func:`zeta2_cos` of one float."""
+    return zeta * zeta * math.cos(zeta)
+
+
+def exp_cos_scalar(zeta: float) -> float:
+    """Return :func:`exp_cos` of one float."""
+    return math.exp(0.5 * zeta * zeta) * (zeta * zeta + 2.0) * math.sin(zeta)
+
+
+def zeta_cos_sqrt_scalar(zeta: float) -> float:
+    """Return :func:`zeta_cos_sqrt` of one float."""
+    return zeta * math.cos(math.sqrt(abs(zeta)))
+
+
 SCALAR_TWINS: dict[NussbaumFunction, ScalarNussbaum] = {
-    zeta2_cos: lambda z: z * z * math.cos(z),
-    exp_cos: lambda z: math.exp(0.5 * z * z) * (z * z + 2.0) * math.sin(z),
-    zeta_cos_sqrt: lambda z: z * math.cos(math.sqrt(abs(z))),
+    zeta2_cos: zeta2_cos_scalar,
+    exp_cos: exp_cos_scalar,
+    zeta_cos_sqrt: zeta_cos_sqrt_scalar,
 }
+
+
+def through_array(function: NussbaumFunction, zeta: float) -> float:
+    """Return ``float(function(zeta))``: N of one float for a function with no twin."""
+    return float(function(zeta))
 
 
 def scalar_nussbaum(function: NussbaumFunction) -> ScalarNussbaum:
@@ -95,12 +120,9 @@ def scalar_nussbaum(function: NussbaumFunction) -> ScalarNussbaum:
     Returns
     -------
     callable
-        Its scalar twin when it has one, else ``float(function(zeta))``.
+        Its scalar twin when it has one, else `function` through a 0-d array.
     """
-    twin = SCALAR_TWINS.get(function)
-    if twin is not None:
-        return twin
-    return lambda z: float(function(z))
+    return SCALAR_TWINS.get(function) or partial(through_array, function)
 
 
 def nussbaum_function(name: str) -> NussbaumFunction:

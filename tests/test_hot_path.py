@@ -1,6 +1,7 @@
 """The optimised hot path equals the vectorised reference, and runs are bit-deterministic."""
 
 import dataclasses
+import pickle
 from pathlib import Path
 
 import numpy as np
@@ -117,3 +118,11 @@ def test_runs_are_bit_deterministic(mode, plant_fmu_path):
     first, second = simulate(scenario), simulate(scenario)
     assert first.status == second.status == "ok"
     assert first.data.tobytes() == second.data.tobytes()
+
+
+def test_controller_pickles_with_its_hot_path():
+    """Isolation sends results, controller included, from a child process."""
+    c = build_controller(PAPER)
+    twin = pickle.loads(pickle.dumps(c))
+    xi, q, qd, q_ref, qd_ref = (v.tolist() for v in next(random_points(c, 1, seed=5)))
+    assert twin.evaluate(xi, q, qd, q_ref, qd_ref) == c.evaluate(xi, q, qd, q_ref, qd_ref)
