@@ -9,6 +9,7 @@ non-finite output computed from non-finite inputs is the loop's divergence,
 not a fault of the FMU, and is left to the divergence limits.
 """
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -16,17 +17,23 @@ import numpy as np
 from fmu_ctrl.exceptions import SimulationError
 
 
-def first_non_finite(values: np.ndarray) -> int:
+def first_non_finite(values: np.ndarray | list[float]) -> int:
     """Return the index of the first non-finite entry, or -1 if all are finite.
 
     Parameters
     ----------
-    values : ndarray
+    values : ndarray or list of float
+        A list (what the hot path hands over) is checked without numpy first.
 
     Returns
     -------
     int
     """
+    # Any NaN or infinity makes a sum non-finite, and a sum of finite floats is
+    # finite unless it overflows: then the exact check below decides.  Two numpy
+    # calls would cost more than the right-hand side's arithmetic.
+    if isinstance(values, list) and math.isfinite(sum(values)):
+        return -1
     finite = np.isfinite(values)
     return -1 if finite.all() else int(np.argmin(finite))
 

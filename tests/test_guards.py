@@ -18,6 +18,7 @@ NAMES = ("a", "b", "c")
 )
 def test_first_non_finite(values, index):
     assert first_non_finite(np.array(values)) == index
+    assert first_non_finite([float(v) for v in values]) == index  # the hot path's lists
 
 
 def test_refuse_names_the_variable_and_time():
