@@ -273,5 +273,5 @@ class NussbaumPID:
 
 
 def as_floats(values: Vector | Floats) -> Floats:
-    """Return a vector as a list of Python floats, what :meth:`NussbaumPID.evaluate` takes."""
-    return values.tolist() if isinstance(values, np.ndarray) else [float(v) for v in values]
+    """Return a vector as a new list, what :meth:`NussbaumPID.evaluate` takes."""
+    return values.tolist() if isinstance(values, np.ndarray) else list(values)

@@ -141,8 +141,9 @@ def results_row(
     tau: Sequence[float] | None,
 ) -> list[float]:
     """Return one results row in the order of :func:`column_names`."""
-    row = [t, *q_ref, *q, *qd_ref, *qd, *terms.e, *terms.psi, *terms.u]
-    row += [*terms.u_p, *terms.u_i, *terms.u_d]
+    row = [t, *q_ref, *q, *qd_ref, *qd]
+    for part in (terms.e, terms.psi, terms.u, terms.u_p, terms.u_i, terms.u_d):
+        row += part.tolist()  # Python floats: the limit checks and the CSV read them one by one
     if tau is not None:
         row += list(tau)
     row += [terms.zeta, terms.nussbaum, terms.kappa_delta, terms.effective_gain]
