@@ -548,10 +548,10 @@ def run_sampled(
         for k in range(total + 1):
             t = k * h
             measured = plant.read_outputs()
+            if not math.isfinite(float(measured.sum())):  # one sum: cheap on every step
+                # The FMU was given finite inputs (command_violation checks u), so it is at fault.
+                refuse_non_finite(measured, plant.measured_names, "output", plant.path.name, t, [])
             q = measured[:n].copy()
-            if not math.isfinite(float(q.sum())):
-                message = "non-finite position"
-                break
             qd = estimator.update(q) if estimator is not None else measured[n : 2 * n].copy()
             q_ref, qd_ref, _ = reference.evaluate(t)
             if k % record_every == 0:

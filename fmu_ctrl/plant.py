@@ -657,7 +657,7 @@ class CoSimulationPlant(PlantFMU):
             self._fmu.fmi2DoStep(self._c, t, h, 1)
         except FMICallException as exc:
             raise self._failure(
-                f"fmi2DoStep at t = {t:.6g}", str(exc) + self._last_successful()
+                f"fmi2DoStep at t = {t:.6g}", str(exc).rstrip(".") + self._last_successful()
             ) from None
 
     def _last_successful(self) -> str:

@@ -191,3 +191,19 @@ def test_do_step_discard_does_not_retry_forever(tmp_path, fault_fmu, capsys):
     assert summary["status"] == "failed"
     assert "fmi2DoStep" in summary["message"] and "t = 1" in summary["message"]
     assert 0.95 <= rows[-1][0] <= 1.0
+
+
+def test_nan_output_of_a_co_simulation_fmu_in_sampled_mode(tmp_path, fault_fmu, capsys):
+    """The sampled master checks every read, not only the recorded samples."""
+    scenario = fault_scenario(tmp_path, fault_fmu("nan_output", "cs"), mode="sampled", period=1e-3)
+    doc = json.loads(scenario.read_text())
+    doc["plant"]["interface"] = "co_simulation"
+    scenario.write_text(json.dumps(doc))
+    assert run(scenario, "--no-isolate") == 1
+    rows, summary = results(tmp_path)
+    assert summary["status"] == "failed"
+    assert summary["message"].startswith(
+        "nan_output_cs.fmu: non-finite output q[2] = nan (status OK) at t = 1"
+    )
+    assert capsys.readouterr().err.splitlines()[0] == f"fmu-ctrl: failed: {summary['message']}"
+    assert 0.95 <= rows[-1][0] < 1.0
