@@ -244,22 +244,11 @@ def read_scenario_document(path: Path) -> dict[str, Any]:
     except UnicodeDecodeError as exc:
         raise ScenarioError(source, "", f"not UTF-8 (byte {exc.start})") from None
 
-    def refuse_constant(name: str) -> float:
-        raise ScenarioError(source, "", f"{name} is not a JSON number")
-
-    def refuse_duplicates(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
-        seen: dict[str, Any] = {}
-        for key, value in pairs:
-            if key in seen:
-                raise ScenarioError(source, "", f"duplicate key {key!r}")
-            seen[key] = value
-        return seen
-
     try:
         document = json.loads(
             text,
-            object_pairs_hook=refuse_duplicates,
-            parse_constant=refuse_constant,
+            object_pairs_hook=JsonObject.from_pairs,
+            parse_constant=NonFiniteLiteral,
             parse_int=int_or_infinity,
         )
     except json.JSONDecodeError as exc:
@@ -271,7 +260,7 @@ def read_scenario_document(path: Path) -> dict[str, Any]:
     if not isinstance(document, dict):
         raise ScenarioError(source, "", "the top level must be a JSON object")
     try:
-        refuse_out_of_range(document, source, "")
+        refuse_non_strict(document, source, "")
     except RecursionError:
         raise ScenarioError(source, "", "not valid JSON: nested too deeply") from None
     return document
@@ -290,8 +279,36 @@ def int_or_infinity(text: str) -> int | float:
     return value if math.isfinite(float(value)) else math.inf
 
 
-def refuse_out_of_range(node: Any, source: str, where: str) -> None:
-    """Refuse numbers that overflowed a double (``1e999``): the parser turns them into inf.
+class NonFiniteLiteral(str):
+    """A ``NaN``, ``Infinity`` or ``-Infinity`` the JSON parser met, kept to be refused.
+
+    The parser's hooks do not know where in the document they are, so the
+    offending values are parsed into markers and refused by
+    :func:`refuse_non_strict`, which does know the JSON path.
+    """
+
+
+class JsonObject(dict):
+    """A parsed JSON object that remembers the first key it saw twice, if any."""
+
+    duplicate: str | None = None
+
+    @classmethod
+    def from_pairs(cls, pairs: list[tuple[str, Any]]) -> "JsonObject":
+        """Build the object from the parser's key-value pairs, noting a repeated key."""
+        obj = cls()
+        for key, value in pairs:
+            if key in obj and obj.duplicate is None:
+                obj.duplicate = key
+            obj[key] = value
+        return obj
+
+
+def refuse_non_strict(node: Any, source: str, where: str) -> None:
+    """Refuse what strict JSON forbids but Python's parser accepts, naming the field.
+
+    That is a repeated key, a ``NaN``/``Infinity`` literal, and a number that
+    overflows a double (``1e999``, which the parser turns into inf).
 
     Parameters
     ----------
@@ -305,16 +322,21 @@ def refuse_out_of_range(node: Any, source: str, where: str) -> None:
     Raises
     ------
     ScenarioError
-        Naming the field of the first such number.
+        Naming the field of the first such value.
     """
+    if isinstance(node, NonFiniteLiteral):
+        raise ScenarioError(source, where, f"{node} is not a JSON number")
     if isinstance(node, float) and not math.isfinite(node):
         raise ScenarioError(source, where, "number is out of the range of a double")
+    if isinstance(node, JsonObject) and node.duplicate is not None:
+        key = node.duplicate
+        raise ScenarioError(source, f"{where}.{key}" if where else key, "duplicate key")
     if isinstance(node, dict):
         for key, value in node.items():
-            refuse_out_of_range(value, source, f"{where}.{key}" if where else key)
+            refuse_non_strict(value, source, f"{where}.{key}" if where else key)
     elif isinstance(node, list):
         for index, value in enumerate(node):
-            refuse_out_of_range(value, source, f"{where}[{index}]")
+            refuse_non_strict(value, source, f"{where}[{index}]")
 
 
 def validate_document(document: dict[str, Any], source: str) -> None:

@@ -172,9 +172,10 @@ def test_bad_scenarios_name_file_and_field(tmp_path, label, change, expected):
     [
         ("{not json", "not valid JSON"),
         ("[]", "the top level must be a JSON object"),
-        ('{"a": 1, "a": 2}', "duplicate key 'a'"),
-        ('{"x": NaN}', "NaN is not a JSON number"),
-        ('{"x": -Infinity}', "-Infinity is not a JSON number"),
+        ('{"a": 1, "a": 2}', ": a: duplicate key"),
+        ('{"b": [{"a": 1, "a": 2}]}', r": b\[0\]\.a: duplicate key"),
+        ('{"x": NaN}', ": x: NaN is not a JSON number"),
+        ('{"y": {"x": -Infinity}}', ": y.x: -Infinity is not a JSON number"),
     ],
 )
 def test_malformed_files(tmp_path, text, expected):
