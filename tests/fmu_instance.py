@@ -53,6 +53,7 @@ class Instance:
         self.n_states = len(md.derivatives)
         self.log: list[tuple[int, str, str]] = []
         self.live_blocks: set[int] = set()
+        self.n_allocations = 0
         cls = FMU2Slave if kind == fmi2CoSimulation else FMU2Model
         self.fmu = cls(
             guid=md.guid,
@@ -71,6 +72,7 @@ class Instance:
 
     def _allocate(self, n: int, size: int) -> int:
         block = calloc(n, size)
+        self.n_allocations += 1
         self.live_blocks.add(block)
         return block
 
@@ -79,12 +81,18 @@ class Instance:
             self.live_blocks.remove(block)
             free(block)
 
-    def instantiate(self, kind: int | None = None):
-        """Call fmi2Instantiate (as `kind`, default the instance's) and keep the component."""
+    def instantiate(
+        self, kind: int | None = None, guid: bytes | None = None, name: bytes | None = b"arm"
+    ):
+        """Call fmi2Instantiate and keep the component (None when it refuses).
+
+        `kind` defaults to the instance's interface and `guid` to the model
+        description's; both, and `name`, can be set wrong on purpose.
+        """
         kind = self.kind if kind is None else kind
-        guid = self.md.guid.encode()
+        guid = self.md.guid.encode() if guid is None else guid
         self.fmu.component = self.fmu.fmi2Instantiate(
-            b"arm", kind, guid, self.uri, byref(self.callbacks), fmi2False, fmi2False
+            name, kind, guid, self.uri, byref(self.callbacks), fmi2False, fmi2False
         )
         return self.fmu.component
 

@@ -16,21 +16,18 @@ from pathlib import Path
 import fmpy
 import numpy as np
 import pytest
-from fmpy import calloc, free, read_model_description
+from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import (
     FMU2Model,
-    fmi2CallbackAllocateMemoryTYPE,
-    fmi2CallbackFreeMemoryTYPE,
     fmi2CallbackFunctions,
-    fmi2CallbackLoggerTYPE,
     fmi2Error,
-    fmi2False,
     fmi2ModelExchange,
     fmi2OK,
 )
 from fmpy.util import read_csv, read_ref_opt_file, validate_result
 from fmpy.validation import validate_fmu
+from fmu_instance import Instance as Arm
 
 from fmu_ctrl import build
 
@@ -50,92 +47,6 @@ def unzipped(plant_fmu_path: Path, tmp_path_factory: pytest.TempPathFactory) -> 
 @pytest.fixture(scope="session")
 def md(plant_fmu_path: Path):
     return read_model_description(str(plant_fmu_path))
-
-
-class Arm:
-    """Low-level access to one TwoLinkArm instance, recording log and allocations."""
-
-    def __init__(self, unzip_dir: Path, md) -> None:
-        self.md = md
-        self.vr = {v.name: v.valueReference for v in md.modelVariables}
-        self.log: list[tuple[int, str, str]] = []
-        self.live_blocks: set[int] = set()
-        self.n_allocations = 0
-        self.fmu = FMU2Model(
-            guid=md.guid,
-            unzipDirectory=str(unzip_dir),
-            modelIdentifier=md.modelExchange.modelIdentifier,
-            instanceName="arm",
-        )
-        self.callbacks = fmi2CallbackFunctions()
-        self.callbacks.logger = fmi2CallbackLoggerTYPE(self._logger)
-        self.callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(self._allocate)
-        self.callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(self._free)
-        self.uri = (unzip_dir / "resources").as_uri().encode()
-
-    def _logger(self, env, name, status, category, message) -> None:
-        self.log.append((status, category.decode(), message.decode()))
-
-    def _allocate(self, n: int, size: int) -> int:
-        block = calloc(n, size)
-        self.n_allocations += 1
-        self.live_blocks.add(block)
-        return block
-
-    def _free(self, block: int | None) -> None:
-        if block:
-            self.live_blocks.remove(block)
-            free(block)
-
-    def instantiate(self, guid: bytes | None = None, kind: int = fmi2ModelExchange, name=b"arm"):
-        guid = self.md.guid.encode() if guid is None else guid
-        self.fmu.component = self.fmu.fmi2Instantiate(
-            name, kind, guid, self.uri, byref(self.callbacks), fmi2False, fmi2False
-        )
-        return self.fmu.component
-
-    def status(self, fname: str, *args) -> int:
-        """Call fmi2<fname>(component, *args) and return its status."""
-        try:
-            return getattr(self.fmu, fname)(self.fmu.component, *args)
-        except FMICallException as exc:
-            return exc.status
-
-    def errors(self) -> list[str]:
-        return [m for s, _, m in self.log if s == fmi2Error]
-
-    def set(self, values: dict[str, float]) -> None:
-        self.fmu.setReal([self.vr[n] for n in values], list(values.values()))
-
-    def get(self, names) -> np.ndarray:
-        return np.array(self.fmu.getReal([self.vr[n] for n in names]))
-
-    def start(self, params: dict[str, float] | None = None) -> None:
-        """Instantiate, set parameters and go to continuous-time mode."""
-        assert self.instantiate() is not None
-        self.set(params or {})
-        self.fmu.setupExperiment(startTime=0.0)
-        self.fmu.enterInitializationMode()
-        self.fmu.exitInitializationMode()
-        self.fmu.enterContinuousTimeMode()
-
-    def set_states(self, x) -> None:
-        self.fmu.setContinuousStates((c_double * 4)(*x), 4)
-
-    def states(self) -> np.ndarray:
-        x = (c_double * 4)()
-        self.fmu.getContinuousStates(x, 4)
-        return np.array(x)
-
-    def derivatives(self) -> np.ndarray:
-        dx = (c_double * 4)()
-        self.fmu.getDerivatives(dx, 4)
-        return np.array(dx)
-
-    def close(self) -> None:
-        if self.fmu.component is not None:
-            self.fmu.fmi2FreeInstance(self.fmu.component)
-            self.fmu.component = None
 
 
 @pytest.fixture
