@@ -549,10 +549,10 @@ def run_sampled(
         for k in range(total + 1):
             t = k * h
             measured = plant.read_outputs()
+            if not math.isfinite(sum(measured)):  # one sum: cheap on every step
+                # The FMU was given finite inputs (command_violation checks u), so it is at fault.
+                refuse_non_finite(measured, plant.measured_names, "output", plant.path.name, t, [])
             q = measured[:n]
-            if not math.isfinite(sum(q)):
-                message = "non-finite position"
-                break
             if estimator is not None:
                 qd = estimator.update(np.array(q)).tolist()
             else:
