@@ -348,8 +348,27 @@ def sampled_section(paper: Scenario, repeat: int, stop_time: float) -> dict:
         print(
             f"   {interface:16s} {best:8.1f} us per control step  (median {median:.1f}; {status})"
         )
+    scenario = sampled(paper, "co_simulation", stop_time)
+    plant_us = repeated(lambda: plant_calls_alone(scenario), repeat)[0] * 1e6
+    controller_us = controller_cost(paper) * 1e6
+    print("   co-simulation step, its parts measured alone:")
+    row("  plant calls (read, set, doStep)", f"{plant_us:8.1f} us")
+    row("  controller (references included)", f"{controller_us:8.1f} us")
     print()
     return figures
+
+
+def plant_calls_alone(scenario: Scenario) -> tuple[float, None]:
+    """Seconds per step of a loop of only the co-simulation plant's calls, u held at zero."""
+    steps, h = round(scenario.simulation.stop_time / PERIOD), PERIOD
+    with open_plant(scenario.plant, scenario.joints, "sampled") as plant:
+        u = [0.0] * scenario.joints
+        start = time.perf_counter()
+        for k in range(steps):
+            plant.read_outputs()
+            plant.set_inputs(u)
+            plant.do_step(k * h, h)
+        return (time.perf_counter() - start) / steps, None
 
 
 def comparison_section(paper: Scenario, repeat: int, ours: dict, stop_time: float) -> None:
