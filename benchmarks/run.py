@@ -45,6 +45,7 @@ ROOT = Path(__file__).resolve().parent.parent
 PAPER = ROOT / "scenarios" / "paper.json"
 THREE_LINK = ROOT / "scenarios" / "three_link.json"
 PERIOD = 2e-4  # 5 kHz
+SHORT = 0.5  # s, the sampled runs of the node and joint scaling
 
 
 # -- timing -----------------------------------------------------------------------------
@@ -170,11 +171,9 @@ def rhs_split(scenario: Scenario, states: list[tuple[float, np.ndarray]], repeat
                 q_ref, qd_ref = scenario.reference.evaluate_floats(t)
                 loop.controller.evaluate(xi, q, qd, q_ref, qd_ref)
 
-        count = len(inputs)
-        return {
-            name: timed(part, repeat)[0] / count
-            for name, part in (("rhs", whole), ("fmu", fmu_calls), ("controller", controller_math))
-        }
+        parts = {"rhs": whole, "fmu": fmu_calls, "controller": controller_math}
+        runs = in_rounds({k: lambda p=p: (timed(p, 1)[0], None) for k, p in parts.items()}, repeat)
+        return {name: seconds / len(inputs) for name, (seconds, _) in runs.items()}
 
 
 def run_time(scenario: Scenario) -> tuple[float, object]:
@@ -312,7 +311,7 @@ def numpy_closed_loop(scenario: Scenario) -> tuple[float, int]:
 # -- sections ---------------------------------------------------------------------------------
 
 
-def continuous_section(paper: Scenario, repeat: int) -> dict:
+def continuous_section(paper: Scenario, repeat: int) -> None:
     """Section 1: the paper run in continuous mode."""
     loaded, _, _ = timed(lambda: simulate(paper), repeat)
     full, full_median, result = repeated(lambda: run_time(paper), repeat)
@@ -333,18 +332,15 @@ def continuous_section(paper: Scenario, repeat: int) -> dict:
     ):
         row(label, f"{seconds * 1e6:8.1f} us  {seconds / split['rhs']:5.0%}")
     print()
-    return {"integration": integration, "nfev": nfev}
 
 
-def sampled_section(paper: Scenario, repeat: int, stop_time: float) -> dict:
+def sampled_section(paper: Scenario, repeat: int, stop_time: float) -> None:
     """Section 2: sampled mode at 5 kHz, co-simulation and model exchange."""
     print(
         f"2. sampled mode at 5 kHz (h = 0.2 ms, {stop_time:g} s, rows every 10 ms), built-in plant"
     )
-    figures = {}
     for interface in ("co_simulation", "model_exchange"):
         best, median, status = per_step(sampled(paper, interface, stop_time), repeat)
-        figures[interface] = best
         print(
             f"   {interface:16s} {best:8.1f} us per control step  (median {median:.1f}; {status})"
         )
@@ -355,7 +351,6 @@ def sampled_section(paper: Scenario, repeat: int, stop_time: float) -> dict:
     row("  plant calls (read, set, doStep)", f"{plant_us:8.1f} us")
     row("  controller (references included)", f"{controller_us:8.1f} us")
     print()
-    return figures
 
 
 def plant_calls_alone(scenario: Scenario) -> tuple[float, None]:
@@ -371,53 +366,86 @@ def plant_calls_alone(scenario: Scenario) -> tuple[float, None]:
         return (time.perf_counter() - start) / steps, None
 
 
-def comparison_section(paper: Scenario, repeat: int, ours: dict, stop_time: float) -> None:
-    """Section 3: ratios against a hand-written fmpy loop and a pure-numpy loop."""
+def comparison_section(paper: Scenario, repeat: int, stop_time: float) -> None:
+    """Section 3: ratios against a hand-written fmpy loop and a pure-numpy loop.
+
+    Ours and the alternative run in turns, repeat after repeat, and each ratio
+    is of the two minima: a machine that slows down for a while slows both.
+    """
     steps = round(stop_time / PERIOD)
     scenario = with_simulation(paper, stop_time=stop_time)
-    print("3. side by side (ratios measured in this run)")
+    ours_sampled = sampled(paper, "co_simulation", stop_time)
+    print("3. side by side, in turns (ratio = alternative / ours, minima of the turns)")
     for label, fast in (("numpy controller", False), ("list controller", True)):
-        best, median, _ = repeated(lambda f=fast: hand_written_fmpy_loop(scenario, f), repeat)
-        per = best / steps * 1e6
-        ratio = per / ours["co_simulation"]
-        print(f"   hand-written fmpy loop, {label:17s} {per:7.1f} us/step  "
-              f"= {ratio:4.2f} x ours (median {median / steps * 1e6:.1f})")  # fmt: skip
-    best, median, nfev = repeated(lambda: numpy_closed_loop(paper), repeat)
-    ratio = ours["integration"] / best
-    print(f"   pure-numpy closed loop, no FMU    {best:7.3f} s, {nfev} RHS evaluations; "
-          f"ours takes {ratio:4.2f} x as long (median {median:.3f} s)")  # fmt: skip
+        runs = in_rounds(
+            {"theirs": lambda f=fast: hand_written_fmpy_loop(scenario, f),
+             "ours": lambda: run_time(ours_sampled)},
+            repeat,
+        )  # fmt: skip
+        theirs, ours = runs["theirs"][0] / steps, runs["ours"][0] / steps
+        print(f"   hand-written fmpy loop, {label:17s} {theirs * 1e6:7.1f} us/step vs ours "
+              f"{ours * 1e6:5.1f}: {theirs / ours:4.2f} x")  # fmt: skip
+    runs = in_rounds({"theirs": lambda: numpy_closed_loop(paper), "ours": lambda: integrate(paper)},
+                     repeat)  # fmt: skip
+    theirs, ours = runs["theirs"][0], runs["ours"][0]
+    print(f"   pure-numpy closed loop, no FMU    {theirs:7.3f} s vs our integration "
+          f"{ours:5.3f} s: {theirs / ours:4.2f} x")  # fmt: skip
     print()
 
 
 def scaling_section(paper: Scenario, repeat: int, quick: bool) -> None:
-    """Section 4: cost against simulated time, RBF nodes and joints."""
-    print("4. scaling")
+    """Section 4: cost against simulated time, RBF nodes and joints (variants in rounds)."""
+    print("4. scaling (every variant once per round, minimum over the rounds)")
     print("   against simulated time")
-    for stop in (5.0, 10.0, 20.0):
-        best, _, (nfev, _) = repeated(
-            lambda s=stop: integrate(with_simulation(paper, stop_time=s)), repeat
-        )
-        per_second, per_rhs = best / stop * 1e3, best / nfev * 1e6
-        print(f"     continuous {stop:4.0f} s: {best:6.3f} s, {per_second:5.1f} ms per "
-              f"simulated s, {nfev} RHS, {per_rhs:5.1f} us per RHS")  # fmt: skip
-    for stop in (0.5, 1.0, 2.0) if not quick else (0.25, 0.5):
-        best, _, status = per_step(sampled(paper, "co_simulation", stop), repeat)
-        print(f"     sampled CS {stop:4.2f} s: {best:6.1f} us per control step ({status})")
+    stops = (5.0, 10.0, 20.0)
+    runs = in_rounds({s: lambda s=s: integrate(with_simulation(paper, stop_time=s)) for s in stops},
+                     repeat)  # fmt: skip
+    for stop, (best, (nfev, _)) in runs.items():
+        print(f"     continuous {stop:4.0f} s: {best:6.3f} s, {best / stop * 1e3:5.1f} ms per "
+              f"simulated s, {nfev} RHS, {best / nfev * 1e6:5.1f} us per RHS")  # fmt: skip
+    stops = (0.5, 1.0, 2.0) if not quick else (0.25, 0.5)
+    runs = in_rounds({s: lambda s=s: run_time(sampled(paper, "co_simulation", s)) for s in stops},
+                     repeat)  # fmt: skip
+    for stop, (best, result) in runs.items():
+        print(f"     sampled CS {stop:4.2f} s: {best / round(stop / PERIOD) * 1e6:6.1f} us per "
+              f"control step ({result.status})")  # fmt: skip
     print("   against RBF nodes (sampled CS 5 kHz, 0.5 s; controller evaluation alone)")
-    for nodes in (10, 20, 40, 80):
-        scenario = with_nodes(paper, nodes)
-        best, _, status = per_step(sampled(scenario, "co_simulation", 0.5), repeat)
-        controller_us = controller_cost(scenario) * 1e6
-        print(f"     {nodes:3d} nodes: {best:6.1f} us per control step, "
-              f"controller {controller_us:5.1f} us ({status})")  # fmt: skip
+    variants = {nodes: with_nodes(paper, nodes) for nodes in (10, 20, 40, 80)}
+    runs = in_rounds({k: lambda v=v: run_time(sampled(v, "co_simulation", SHORT))
+                      for k, v in variants.items()}, repeat)  # fmt: skip
+    costs = in_rounds({k: lambda v=v: (controller_cost(v), None) for k, v in variants.items()},
+                      repeat)  # fmt: skip
+    for nodes, (best, result) in runs.items():
+        step_us = best / round(SHORT / PERIOD) * 1e6
+        print(f"     {nodes:3d} nodes: {step_us:6.1f} us per control step, "
+              f"controller {costs[nodes][0] * 1e6:5.1f} us ({result.status})")  # fmt: skip
     print("   against joints (20 nodes)")
-    for label, path in (("TwoLinkArm  ", PAPER), ("ThreeLinkArm", THREE_LINK)):
-        scenario = load_scenario(path)
-        best, _, (nfev, _) = repeated(lambda s=scenario: integrate(s), repeat)
-        step_us, _, status = per_step(sampled(scenario, "co_simulation", 0.5), repeat)
+    variants = {"TwoLinkArm  ": load_scenario(PAPER), "ThreeLinkArm": load_scenario(THREE_LINK)}
+    runs = in_rounds({k: lambda v=v: integrate(v) for k, v in variants.items()}, repeat)
+    steps = in_rounds({k: lambda v=v: run_time(sampled(v, "co_simulation", SHORT))
+                       for k, v in variants.items()}, repeat)  # fmt: skip
+    for label, (best, (nfev, _)) in runs.items():
+        step_us = steps[label][0] / round(SHORT / PERIOD) * 1e6
         print(f"     {label}: continuous {best:6.3f} s, {nfev} RHS, {best / nfev * 1e6:5.1f} "
-              f"us per RHS; sampled CS {step_us:5.1f} us per step ({status})")  # fmt: skip
+              f"us per RHS; sampled CS {step_us:5.1f} us per step")  # fmt: skip
     print()
+
+
+def in_rounds(
+    variants: dict[object, Callable[[], tuple[float, object]]], repeat: int
+) -> dict[object, tuple[float, object]]:
+    """Run self-timing variants in rounds, each once per round; return (min seconds, result).
+
+    Turns rather than one variant's repeats in a row: a machine that slows down
+    for a while then slows every variant alike, and the comparison holds.
+    """
+    times: dict[object, list[float]] = {key: [] for key in variants}
+    results: dict[object, object] = {}
+    for _ in range(repeat):
+        for key, run in variants.items():
+            seconds, results[key] = run()
+            times[key].append(seconds)
+    return {key: (min(times[key]), results[key]) for key in variants}
 
 
 def controller_cost(scenario: Scenario, evaluations: int = 2000) -> float:
@@ -448,9 +476,9 @@ def main(argv: list[str] | None = None) -> None:
     builtin_plant_fmu("ThreeLinkArm")
     paper = load_scenario(PAPER)
     simulate(with_simulation(paper, stop_time=0.1))  # warm-up: imports, first loads
-    ours = continuous_section(paper, repeat)
-    ours |= sampled_section(paper, repeat, sampled_time)
-    comparison_section(paper, repeat, ours, sampled_time)
+    continuous_section(paper, repeat)
+    sampled_section(paper, repeat, sampled_time)
+    comparison_section(paper, repeat, sampled_time)
     scaling_section(paper, repeat, args.quick)
 
 
