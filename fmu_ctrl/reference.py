@@ -61,8 +61,9 @@ class SinusoidReference:
     def evaluate_floats(self, t: float) -> tuple[list[float], list[float]]:
         """Return q_d and dq_d/dt at one time as lists: the hot path of the master.
 
-        The same operations as :meth:`evaluate`, on Python floats (math's cos
-        and sin round as numpy's float64 loops do), without the acceleration.
+        The same operations as :meth:`evaluate`, on Python floats, without the
+        acceleration; math's and numpy's cos and sin agree to the last bit or
+        nearly (the tests hold the two forms to 1e-15).
 
         Parameters
         ----------
