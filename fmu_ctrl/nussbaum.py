@@ -6,12 +6,15 @@ unknown control direction.  Each entry of :data:`NUSSBAUM_FUNCTIONS` is a
 plain function of a scalar or an array; scenarios refer to them by name.
 """
 
+import math
 from collections.abc import Callable
+from functools import partial
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 NussbaumFunction = Callable[[ArrayLike], NDArray[np.float64] | float]
+ScalarNussbaum = Callable[[float], float]
 
 
 def zeta2_cos(zeta: ArrayLike) -> NDArray[np.float64] | float:
@@ -70,6 +73,56 @@ NUSSBAUM_FUNCTIONS: dict[str, NussbaumFunction] = {
     "exp_cos": exp_cos,
     "zeta_cos_sqrt": zeta_cos_sqrt,
 }
+
+
+# Scalar twins for the controller's hot path: the same operations on Python floats
+# (a numpy call on a 0-d array costs ~1 us).  math's cos, sin, exp and sqrt are
+# correctly rounded or nearly so, as numpy's are; the tests hold each twin to its
+# array form.  Named functions, not lambdas, so a controller pickles (isolation
+# sends results, controller included, from a child process).
+
+
+def zeta2_cos_scalar(zeta: float) -> float:
+    """Return :func:`zeta2_cos` of one float."""
+    return zeta * zeta * math.cos(zeta)
+
+
+def exp_cos_scalar(zeta: float) -> float:
+    """Return :func:`exp_cos` of one float."""
+    return math.exp(0.5 * zeta * zeta) * (zeta * zeta + 2.0) * math.sin(zeta)
+
+
+def zeta_cos_sqrt_scalar(zeta: float) -> float:
+    """Return :func:`zeta_cos_sqrt` of one float."""
+    return zeta * math.cos(math.sqrt(abs(zeta)))
+
+
+SCALAR_TWINS: dict[NussbaumFunction, ScalarNussbaum] = {
+    zeta2_cos: zeta2_cos_scalar,
+    exp_cos: exp_cos_scalar,
+    zeta_cos_sqrt: zeta_cos_sqrt_scalar,
+}
+
+
+def through_array(function: NussbaumFunction, zeta: float) -> float:
+    """Return ``float(function(zeta))``: N of one float for a function with no twin."""
+    return float(function(zeta))
+
+
+def scalar_nussbaum(function: NussbaumFunction) -> ScalarNussbaum:
+    """Return N(zeta) as a function of one float, as fast as it can be without changing it.
+
+    Parameters
+    ----------
+    function : callable
+        A Nussbaum function of arrays, e.g. one of :data:`NUSSBAUM_FUNCTIONS`.
+
+    Returns
+    -------
+    callable
+        Its scalar twin when it has one, else `function` through a 0-d array.
+    """
+    return SCALAR_TWINS.get(function) or partial(through_array, function)
 
 
 def nussbaum_function(name: str) -> NussbaumFunction:
