@@ -246,19 +246,27 @@ class StableGains:
         return self.low is None
 
 
-def stable_gains(is_stable: Callable[[float], bool]) -> StableGains:
+def stable_gains(
+    is_stable: Callable[[float], bool],
+    scan: Callable[[np.ndarray], np.ndarray] | None = None,
+) -> StableGains:
     """Return the stable gains of a loop: scan :data:`GAIN_GRID`, then bisect both edges.
 
     Parameters
     ----------
     is_stable : callable
         K -> whether the loop is stable at effective gain K.
+    scan : callable, optional
+        The same for an array of gains at once (faster); default: `is_stable` per gain.
 
     Returns
     -------
     StableGains
     """
-    flags = np.array([is_stable(float(k)) for k in GAIN_GRID])
+    if scan is not None:
+        flags = np.asarray(scan(GAIN_GRID), dtype=bool)
+    else:
+        flags = np.array([is_stable(float(k)) for k in GAIN_GRID])
     if not flags.any():
         return StableGains(low=None, high=None, is_interval=True)
     first = int(np.argmax(flags))
@@ -300,7 +308,8 @@ def continuous_stable_gains(inertia: float, gains: PIDGains) -> StableGains:
     StableGains
         ``low`` is K_min, found with python-control; Routh gives m a0 / a1.
     """
-    return stable_gains(lambda k: continuous_stable(inertia, gains, k))
+    scan = locus_stability(open_loop(inertia, gains))
+    return stable_gains(lambda k: bool(scan(np.array([k]))[0]), scan)
 
 
 def routh_min_gain(inertia: float, gains: PIDGains) -> float | None:
@@ -322,8 +331,33 @@ def sampled_stable_gains(inertia: float, gains: PIDGains, period: float) -> Stab
     -------
     StableGains
     """
+    # Gain by gain on the state-space closed loop, not by root locus: the locus
+    # goes through polynomials, whose roots near z = 1 (small h) are ill-conditioned.
     plant = sampled_plant(inertia, period)
     return stable_gains(lambda k: sampled_stable(plant, gains, k))
+
+
+def open_loop(inertia: float, gains: PIDGains) -> control.TransferFunction:
+    """Return the continuous loop transfer at K = 1: ``(s^2 + a1 s + a0) / (s m s^2)``.
+
+    :func:`closed_loop` at gain K is its negative unity feedback scaled by K.
+    """
+    return control.tf([1.0, gains.a1, gains.a0], [1.0, 0.0]) * control.tf([1.0], [inertia, 0, 0])
+
+
+def locus_stability(loop: control.TransferFunction) -> Callable[[np.ndarray], np.ndarray]:
+    """Return gains -> whether the loop's negative unity feedback at each gain is stable.
+
+    The closed-loop poles for all gains come from python-control's root locus
+    (``control.root_locus_map``) in one call, instead of one closed loop built
+    per gain (about 20x faster); a test holds it to :func:`continuous_stable`.
+    """
+
+    def stable(ks: np.ndarray) -> np.ndarray:
+        loci = control.root_locus_map(loop, np.asarray(ks, dtype=float)).loci
+        return np.max(np.real(loci), axis=1) < 0.0
+
+    return stable
 
 
 @dataclass(frozen=True)

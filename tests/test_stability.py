@@ -11,10 +11,13 @@ from fmu_ctrl.metrics import gain_window_fractions
 from fmu_ctrl.stability import (
     PIDGains,
     closed_loop,
+    continuous_stable,
     continuous_stable_gains,
     error_polynomial_review,
     gain_window,
     linked_gains,
+    locus_stability,
+    open_loop,
     review_gains,
     routh_min_gain,
     sampled_closed_loop,
@@ -210,3 +213,18 @@ def test_builtin_inertia_range_refuses_a_mass_matrix_that_is_not_positive_defini
     # A heavier link 2 with the same I2 = 0.37 is no longer a physical rod.
     with pytest.raises(InputError, match="positive definite"):
         builtin_inertia_range({"m2": 4.0})
+
+
+@pytest.mark.parametrize(
+    ("inertia", "gamma"), [(0.137, 0.5), (5.76, 0.5), (1.0, 3.0), (20.0, 0.05)]
+)
+def test_root_locus_scan_agrees_with_a_closed_loop_per_gain(inertia, gamma):
+    """The one-call root locus flags the same gains as building each closed loop."""
+    gains = linked_gains(gamma, 0.1)
+    ks = np.logspace(-6.0, 9.0, 61)
+    flags = locus_stability(open_loop(inertia, gains))(ks)
+    expected = [continuous_stable(inertia, gains, float(k)) for k in ks]
+    assert flags.tolist() == expected
+    assert any(expected) and not all(expected)  # the scan straddles K_min
+    per_gain = stable_gains(lambda k: continuous_stable(inertia, gains, k))
+    assert continuous_stable_gains(inertia, gains).low == pytest.approx(per_gain.low, rel=1e-11)
