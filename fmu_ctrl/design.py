@@ -20,8 +20,9 @@ import numpy as np
 
 from fmu_ctrl.arm_catalogue import arm_model
 from fmu_ctrl.exceptions import InputError
+from fmu_ctrl.gain_window import continuous_window, sampled_window
 from fmu_ctrl.scenario import BUILTIN_DEFAULT_MODEL, Scenario, load_scenario
-from fmu_ctrl.stability import PIDGains, gain_window, linked_gains
+from fmu_ctrl.stability import PIDGains, linked_gains
 
 #: Points per relative joint angle over [-pi, pi] at which M(q) is evaluated, by
 #: the number of relative angles (n - 1): 0.1 degree apart for two links, 1 degree
@@ -136,6 +137,9 @@ class GainBounds:
 def scenario_gain_bounds(scenario: Scenario) -> GainBounds:
     """Return the gain window a scenario's design should keep K(t) in.
 
+    Computed with numpy alone (:mod:`fmu_ctrl.gain_window`): every ``simulate``
+    writes it into summary.json, and python-control would cost more than the run.
+
     Parameters
     ----------
     scenario : Scenario
@@ -148,11 +152,11 @@ def scenario_gain_bounds(scenario: Scenario) -> GainBounds:
     if inertia is None:
         return GainBounds(None, None, "inertia range unknown: set design.inertia_range")
     gains = scenario_gains(scenario)
-    continuous = gain_window(inertia, gains)
+    continuous = continuous_window(inertia, gains)
     period = scenario_period(scenario)
     if period is None:
         return GainBounds(continuous.k_min, None)
-    sampled = gain_window(inertia, gains, period)
+    sampled = sampled_window(inertia, gains, period)
     return GainBounds(continuous.k_min, sampled.k_max)
 
 

@@ -1,9 +1,13 @@
-"""Tracking metrics and Nussbaum diagnostics computed from sampled results."""
+"""Tracking metrics and Nussbaum diagnostics computed from sampled results.
+
+scipy (the trapezoid rule) is imported where an integral is taken: the figure
+worker (:mod:`fmu_ctrl.figure_worker`) reads columns through this module and
+never integrates, so it starts without scipy.
+"""
 
 from typing import Any
 
 import numpy as np
-from scipy.integrate import trapezoid
 
 from fmu_ctrl.nussbaum import count_sign_changes
 
@@ -45,6 +49,8 @@ def tracking_metrics(data: np.ndarray) -> dict[str, Any]:
     dict
         Lists with one entry per joint.
     """
+    from scipy.integrate import trapezoid
+
     t = data["time"]
     e = joint_columns(data, "e")
     u = joint_columns(data, "u")
@@ -93,6 +99,8 @@ def nussbaum_diagnostics(data: np.ndarray) -> dict[str, Any]:
 
 def time_fraction(t: np.ndarray, inside: np.ndarray) -> float:
     """Return the fraction of [t0, t_end] during which `inside` holds (trapezoid rule)."""
+    from scipy.integrate import trapezoid
+
     span = float(t[-1] - t[0])
     return float(trapezoid(inside.astype(float), t)) / span if span > 0.0 else float(inside[0])
 

@@ -425,6 +425,11 @@ def gain_window(
     else:
         heavy = sampled_stable_gains(m_high, gains, period)
         light = sampled_stable_gains(m_low, gains, period)
+    return window_over(heavy, light)
+
+
+def window_over(heavy: StableGains, light: StableGains) -> GainWindow:
+    """Return the window of an inertia range from its ends' stable gains (m+ heavy, m- light)."""
     return GainWindow(
         k_min=heavy.low,
         k_max=light.high,

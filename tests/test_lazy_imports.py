@@ -1,8 +1,11 @@
 """Commands load only what they use: python-control and matplotlib on first use."""
 
+import json
 import subprocess
 import sys
 from pathlib import Path
+
+import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -18,9 +21,38 @@ window = gain_window((0.5, 2.0), linked_gains(0.5, 0.1))  # first use loads pyth
 assert "scipy.signal" in sys.modules and window.k_min > 0, window
 """
 
+#: python-control's own modules and what it pulls in; ``control`` itself may be
+#: in sys.modules as the unexecuted lazy stand-in of fmu_ctrl/lazy_import.py.
+CONTROL_MODULES = ("control.statesp", "control.xferfcn", "scipy.signal", "scipy.stats")
+
+SIMULATE = """
+import json, sys
+from fmu_ctrl.cli import main
+code = main(["simulate", sys.argv[1], "--stop-time", "0.05", "--out", sys.argv[2], "--quiet"])
+summary = json.load(open(sys.argv[2] + "/summary.json"))
+loaded = [m for m in {modules!r} if m in sys.modules]
+assert code == 0 and not loaded, (code, loaded)
+assert summary["gain_window"]["K_min"] > 0, summary["gain_window"]
+"""
+
 
 def test_validate_and_imports_leave_control_and_matplotlib_unloaded():
     proc = subprocess.run(
         [sys.executable, "-c", CHECK], cwd=ROOT, capture_output=True, text=True, timeout=600
     )
+    assert proc.returncode == 0, proc.stderr
+
+
+@pytest.mark.parametrize("mode", ["continuous", "sampled"])
+def test_simulate_never_imports_python_control(tmp_path, mode):
+    doc = json.loads((ROOT / "scenarios" / "paper.json").read_text())
+    if mode == "sampled":  # the summary's window then has K_max(h) too
+        doc["simulation"] = {"mode": "sampled", "period": 1e-3, "stop_time": 0.05,
+                             "output_interval": 0.01}  # fmt: skip
+    doc["output"]["figures"] = False
+    scenario = tmp_path / "scenario.json"
+    scenario.write_text(json.dumps(doc))
+    script = SIMULATE.format(modules=CONTROL_MODULES)
+    proc = subprocess.run([sys.executable, "-c", script, str(scenario), str(tmp_path / "out")],
+                          cwd=ROOT, capture_output=True, text=True, timeout=600)  # fmt: skip
     assert proc.returncode == 0, proc.stderr
