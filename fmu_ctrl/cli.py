@@ -27,6 +27,7 @@ if TYPE_CHECKING:
     from collections.abc import Callable
 
     from fmu_ctrl.design import DesignRequest
+    from fmu_ctrl.figure_worker import FigureWorker
     from fmu_ctrl.interrupts import RunSignals
     from fmu_ctrl.output_directory import OutputDirectory
     from fmu_ctrl.recording import SimulationResult
@@ -343,15 +344,19 @@ def run_simulate(args: argparse.Namespace) -> int:
     and locked before the FMU is touched: nothing computed can be lost to a
     signal or to a directory that turns out unusable after the run.
     """
+    from fmu_ctrl.figure_worker import figure_worker_for
     from fmu_ctrl.interrupts import RunSignals
     from fmu_ctrl.output_directory import OutputDirectory
 
     with RunSignals() as signals:
         scenario = load_checked_scenario(args.scenario, args)
-        run = run_function(args, scenario)
-        with OutputDirectory(args.out or scenario.output.directory) as directory:
-            result = run_watched(run, scenario, signals, args.quiet)
-            status = write_and_report(result, scenario, directory, signals, args.quiet)
+        # Started first: matplotlib loads in the worker while this process loads the run's.
+        with figure_worker_for(scenario) as figures:
+            run = run_function(args, scenario)
+            with OutputDirectory(args.out or scenario.output.directory) as directory:
+                result = run_watched(run, scenario, signals, args.quiet)
+                status = write_and_report(result, scenario, directory, signals, args.quiet,
+                                          figures)  # fmt: skip
     return EXIT_INTERRUPTED if signals.interrupted else status
 
 
@@ -381,6 +386,7 @@ def write_and_report(
     directory: "OutputDirectory",
     signals: "RunSignals",
     quiet: bool,
+    figures: "FigureWorker | None" = None,
 ) -> int:
     """Write the results (interrupts held back), print the end of the run; return the status."""
     from fmu_ctrl.interrupts import masked
@@ -390,7 +396,8 @@ def write_and_report(
     failure = None
     with masked():  # never half the files: summary.json is written last
         try:
-            written = write_outputs(result, scenario, directory, lambda: signals.interrupted)
+            written = write_outputs(result, scenario, directory, lambda: signals.interrupted,
+                                    figures)  # fmt: skip
         except OutputWriteError as exc:
             failure, written = exc, []
     if not quiet:

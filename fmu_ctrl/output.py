@@ -2,13 +2,15 @@
 
 Every file is written to a temporary name in the target folder and renamed
 into place, so an interrupted write never leaves a file that looks complete.
+The figures are drawn by a figure worker when ``simulate`` started one
+(:mod:`fmu_ctrl.figure_worker`): it draws them while results.csv is written
+here, and summary.json waits for its last file.
 """
 
 import io
 import json
-import os
-import tempfile
 from collections.abc import Callable
+from functools import partial
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -19,6 +21,7 @@ from fmu_ctrl.output_directory import (
     MANIFEST_NAME,
     OutputDirectory,
     OutputWriteError,
+    atomic_write_bytes,
     os_reason,
 )
 from fmu_ctrl.preflight import mapped_command_unit
@@ -27,36 +30,9 @@ from fmu_ctrl.scenario import Scenario
 from fmu_ctrl.summary import summary_document
 
 if TYPE_CHECKING:
-    from fmu_ctrl.plots import RunLabels
+    from fmu_ctrl.figure_worker import FigureFiles, FigureWorker
 
 CSV_FORMAT = "%.17g"  # round-trips every double: no precision lost
-
-
-def atomic_write_bytes(path: Path, payload: bytes) -> None:
-    """Write bytes to `path` through a temporary file and a rename.
-
-    Parameters
-    ----------
-    path : Path
-        Destination; its folder must exist.
-    payload : bytes
-    """
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as handle:
-            handle.write(payload)
-        os.chmod(tmp, 0o666 & ~current_umask())  # mkstemp makes 0600; results are for sharing
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
-def current_umask() -> int:
-    """Return the process umask (reading it means setting it, so set it straight back)."""
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
 
 
 def results_csv(data: np.ndarray) -> bytes:
@@ -71,15 +47,37 @@ def results_csv(data: np.ndarray) -> bytes:
     return buffer.getvalue().encode("ascii")
 
 
-def run_labels(result: SimulationResult, scenario: Scenario) -> "RunLabels":
-    """Return what the figures say besides the data: scenario, how it ended, u's unit."""
+def run_labels(result: SimulationResult, scenario: Scenario) -> dict[str, Any]:
+    """Return what the figures say besides the data (:class:`fmu_ctrl.plots.RunLabels`' fields)."""
     try:
         unit = mapped_command_unit(Path(result.fmu.path), scenario.plant)
     except FmuCtrlError:  # an FMU that cannot be read again still gets its figures
         unit = "FMU input units"
-    from fmu_ctrl.plots import RunLabels  # only when figures are written: matplotlib
+    return {"scenario": scenario.name, "status": str(result.status),
+            "end_time": result.end_time, "command_unit": unit}  # fmt: skip
 
-    return RunLabels(scenario.name, result.status, result.end_time, unit)
+
+def run_figure_files(
+    result: SimulationResult,
+    scenario: Scenario,
+    summary: dict[str, Any],
+    directory: OutputDirectory,
+    worker: "FigureWorker | None",
+) -> "FigureFiles":
+    """Return the run's figure files: drawn by `worker` if given, else in this process."""
+    from fmu_ctrl.figure_worker import FigureFiles, render_request
+
+    times = summary["nussbaum"]["N_sign_change_times"]
+    labels = run_labels(result, scenario)
+
+    def draw_here() -> dict[str, Callable[[], bytes]]:
+        from fmu_ctrl.plots import RunLabels, figure_files  # matplotlib: only now
+
+        formats, dpi = scenario.output.figure_formats, scenario.output.dpi
+        return figure_files(result.data, RunLabels(**labels), times, formats, dpi)
+
+    request = render_request(result.data, labels, times, directory.path)
+    return FigureFiles(worker, request, draw_here)
 
 
 def json_safe(value: Any) -> Any:
@@ -98,6 +96,7 @@ def write_outputs(
     scenario: Scenario,
     directory: OutputDirectory,
     late_interrupt: Callable[[], bool] | None = None,
+    figure_worker: "FigureWorker | None" = None,
 ) -> list[Path]:
     """Write the files the scenario asks for into `directory`; return them.
 
@@ -116,6 +115,10 @@ def write_outputs(
         Asked just before summary.json is written: when it says an interrupt
         arrived while the files were written, a complete run is recorded as
         ``interrupted`` (the exit status is 130 then, and the two must agree).
+    figure_worker : FigureWorker, optional
+        Draws the figures while the other files are written
+        (:func:`fmu_ctrl.figure_worker.figure_worker_for`); without one they
+        are drawn here.
 
     Returns
     -------
@@ -127,33 +130,39 @@ def write_outputs(
         Naming the file that could not be written and why; the files written
         before it are kept (and listed in the message).
     """
-    summary = summary_document(result, scenario)
-    payloads: dict[str, Callable[[], bytes]] = {}
-    if scenario.output.csv:
-        payloads["results.csv"] = lambda: results_csv(result.data)
-    if scenario.output.figures and len(result.data) > 1:
-        # matplotlib only when figures are written (about a second of imports).
-        from fmu_ctrl.plots import figure_files
+    from fmu_ctrl.figure_worker import FigureFailed
 
-        times = summary["nussbaum"]["N_sign_change_times"]
-        labels = run_labels(result, scenario)
-        formats, dpi = scenario.output.figure_formats, scenario.output.dpi
-        payloads |= figure_files(result.data, labels, times, formats, dpi)
+    summary = summary_document(result, scenario)
+    writers: dict[str, Callable[[Path], None]] = {}
+    if scenario.output.csv:
+        writers["results.csv"] = lambda path: atomic_write_bytes(path, results_csv(result.data))
+    figures = None
+    if scenario.output.figures and len(result.data) > 1:
+        figures = run_figure_files(result, scenario, summary, directory, figure_worker)
+        writers |= {name: partial(figures.write, name) for name in figures.names}
     if scenario.output.summary:
         # Last, so a summary.json on disk means every other file is already in place.
-        payloads["summary.json"] = lambda: summary_json(summary, late_interrupt)
+        writers["summary.json"] = lambda path: atomic_write_bytes(
+            path, summary_json(summary, late_interrupt)
+        )
     written: list[Path] = []
     try:
-        directory.remove_previous(keep=set(payloads))
-        for name, payload in payloads.items():
+        directory.remove_previous(keep=set(writers))
+        if figures is not None:
+            figures.start()  # the worker draws while results.csv is written here
+        for name, write in writers.items():
             if name == "summary.json":  # the manifest first: it must list the summary too
                 record = directory.record([p.name for p in written] + [name])
                 atomic_write_bytes(directory.path / MANIFEST_NAME, record)
-            atomic_write_bytes(directory.path / name, payload())
+            write(directory.path / name)
             written.append(directory.path / name)
-        if "summary.json" not in payloads:
+        if "summary.json" not in writers:
             record = directory.record([p.name for p in written])
             atomic_write_bytes(directory.path / MANIFEST_NAME, record)
+    except FigureFailed as exc:  # the worker could not write one: say what it did write
+        kept = written + [directory.path / n for n in figures.delivered() if n not in
+                          {p.name for p in written}]  # fmt: skip
+        raise failure(directory, exc.name, exc.reason, kept) from None
     except OSError as exc:
         raise write_failure(exc, directory, written) from None
     return written
@@ -178,6 +187,12 @@ def write_failure(
     name = Path(exc.filename).name if exc.filename else "a results file"
     if name.startswith(".") and name.endswith(".part"):
         name = name[1:].rsplit(".", 2)[0]  # the temporary name of the file being written
-    target = directory.path / name
+    return failure(directory, name, os_reason(exc), written)
+
+
+def failure(
+    directory: OutputDirectory, name: str, reason: str, written: list[Path]
+) -> OutputWriteError:
+    """Return ``could not write DIR/NAME: REASON (kept: ...)``."""
     kept = ", ".join(p.name for p in written) or "nothing"
-    return OutputWriteError(f"could not write {target}: {os_reason(exc)} (kept: {kept})")
+    return OutputWriteError(f"could not write {directory.path / name}: {reason} (kept: {kept})")

@@ -22,6 +22,7 @@ import errno
 import fcntl
 import json
 import os
+import tempfile
 from pathlib import Path
 
 from fmu_ctrl.exceptions import FmuCtrlError, InputError
@@ -35,6 +36,33 @@ FIXED_NAMES = ("results.csv", "summary.json")
 
 class OutputWriteError(FmuCtrlError, OSError):
     """A results file could not be written after the run (exit status 1)."""
+
+
+def atomic_write_bytes(path: Path, payload: bytes) -> None:
+    """Write bytes to `path` through a temporary file and a rename.
+
+    Parameters
+    ----------
+    path : Path
+        Destination; its folder must exist.
+    payload : bytes
+    """
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as handle:
+            handle.write(payload)
+        os.chmod(tmp, 0o666 & ~current_umask())  # mkstemp makes 0600; results are for sharing
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def current_umask() -> int:
+    """Return the process umask (reading it means setting it, so set it straight back)."""
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
 
 
 def unusable_directory(path: Path, reason: str) -> InputError:

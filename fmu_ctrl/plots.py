@@ -3,20 +3,24 @@
 Drawn on bare :class:`matplotlib.figure.Figure` objects (no pyplot state) with
 one fixed layout: margins set once rather than computed by constrained layout,
 which would lay every figure out twice and cost more than the drawing itself
-(docs/performance.md).  Every figure names the scenario, marks where a run
-diverged or was stopped, and labels the command with the unit the plant
-mapping gives it.
+(docs/performance.md).  The files of a run are drawn one after the other on one
+:class:`Sheet` (one Figure on one Agg canvas), so matplotlib's caches of text
+metrics and parsed mathtext, which belong to the canvas's renderer, serve every
+figure: the time axis, titles and legend entries are laid out once.  Every figure
+names the scenario, marks where a run diverged or was stopped, and labels the
+command with the unit the plant mapping gives it.
 """
 
 import io
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from functools import cache, partial
+from functools import partial
 
 import matplotlib
 import numpy as np
 from matplotlib.axes import Axes
+from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.ticker import FixedLocator, FormatStrFormatter, NullLocator
 
@@ -32,6 +36,11 @@ STABLE_METADATA = {
     "svg": {"Date": None, "Creator": None},
     "pdf": {"CreationDate": None, "Creator": None, "Producer": None},
 }
+#: The figures of a run, by file stem, in the order they are written.
+FIGURE_STEMS = ("positions", "velocities", "tracking_error", "psi", "nn_weights", "control",
+                "nussbaum")  # fmt: skip
+#: zlib level of PNG files: 1 costs a fifth of the default 6 for files about 10 % larger.
+PNG_COMPRESS_LEVEL = 1
 #: u is drawn on a symmetric-log axis when its peak exceeds this multiple of its
 #: 90th percentile: the initial spike then no longer flattens the rest.
 SPIKE_RATIO = 10.0
@@ -59,9 +68,17 @@ class RunLabels:
     command_unit: str = "N m"
 
 
-def new_figure(labels: RunLabels, title: str, rows: int = 1) -> tuple[Figure, list[Axes]]:
-    """Return a figure with `rows` axes sharing the time axis, titled and laid out."""
-    fig = Figure(figsize=FIGURE_SIZE)
+def new_figure(
+    labels: RunLabels, title: str, rows: int = 1, fig: Figure | None = None
+) -> tuple[Figure, list[Axes]]:
+    """Return a figure with `rows` axes sharing the time axis, titled and laid out.
+
+    Drawn on `fig` (cleared first) when given, on a new Figure otherwise.
+    """
+    if fig is None:
+        fig = Figure(figsize=FIGURE_SIZE)
+    else:
+        fig.clear()
     axes = list(np.atleast_1d(fig.subplots(rows, 1, sharex=True, squeeze=False)[:, 0]))
     fig.subplots_adjust(**MARGINS)
     fig.suptitle(title, x=MARGINS["left"], y=0.975, ha="left", fontsize=11)
@@ -98,6 +115,7 @@ def joint_figure(
     signals: list[tuple[str, str]],
     ylabel: str,
     title: str,
+    fig: Figure | None = None,
 ) -> Figure:
     """Return a figure with one line per joint and per signal.
 
@@ -109,12 +127,14 @@ def joint_figure(
     signals : list of (column prefix, label)
         Per-joint signals to draw; a prefix ending in ``_d`` is drawn dashed.
     ylabel, title : str
+    fig : Figure, optional
+        Drawn on (cleared first); a new Figure by default.
 
     Returns
     -------
     matplotlib.figure.Figure
     """
-    fig, (ax,) = new_figure(labels, title)
+    fig, (ax,) = new_figure(labels, title, fig=fig)
     for prefix, label in signals:
         draw_joints(ax, data, prefix, label)
     ax.set_ylabel(ylabel)
@@ -135,14 +155,20 @@ def spike_threshold(values: np.ndarray) -> float | None:
 
 
 def spiky_joint_figure(
-    data: np.ndarray, labels: RunLabels, prefix: str, label: str, ylabel: str, title: str
+    data: np.ndarray,
+    labels: RunLabels,
+    prefix: str,
+    label: str,
+    ylabel: str,
+    title: str,
+    fig: Figure | None = None,
 ) -> Figure:
     """Return a per-joint signal on a symmetric-log axis when an initial spike would flatten it.
 
     The axis is linear within the signal's 90th percentile of |value| (shaded)
     and logarithmic beyond, so the transient and the steady state both show.
     """
-    fig, (ax,) = new_figure(labels, title)
+    fig, (ax,) = new_figure(labels, title, fig=fig)
     draw_joints(ax, data, prefix, label)
     values = joint_columns(data, prefix)
     threshold = spike_threshold(values)
@@ -171,9 +197,9 @@ def symlog_ticks(threshold: float, values: np.ndarray) -> list[float]:
     return [-v for v in reversed(positive)] + [0.0] + positive
 
 
-def error_figure(data: np.ndarray, labels: RunLabels) -> Figure:
+def error_figure(data: np.ndarray, labels: RunLabels, fig: Figure | None = None) -> Figure:
     """Return the tracking error e(t) = q_d - q, linear above and |e| on a log axis below."""
-    fig, (top, bottom) = new_figure(labels, "Tracking error $e = q_d - q$", rows=2)
+    fig, (top, bottom) = new_figure(labels, "Tracking error $e = q_d - q$", rows=2, fig=fig)
     draw_joints(top, data, "e", "$e$")
     top.axhline(0.0, color="k", linewidth=0.5)
     top.set_ylabel("e [rad]")
@@ -190,21 +216,27 @@ def error_figure(data: np.ndarray, labels: RunLabels) -> Figure:
 
 
 def scalar_figure(
-    data: np.ndarray, labels: RunLabels, column: str, ylabel: str, title: str
+    data: np.ndarray,
+    labels: RunLabels,
+    column: str,
+    ylabel: str,
+    title: str,
+    fig: Figure | None = None,
 ) -> Figure:
     """Return a figure of one scalar column against time."""
-    fig, (ax,) = new_figure(labels, title)
+    fig, (ax,) = new_figure(labels, title, fig=fig)
     ax.plot(data["time"], data[column], color="C0")
     ax.set_ylabel(ylabel)
     mark_stop([ax], labels)
     return fig
 
 
-def nussbaum_figure(data: np.ndarray, labels: RunLabels, sign_change_times: list[float]) -> Figure:
+def nussbaum_figure(
+    data: np.ndarray, labels: RunLabels, sign_change_times: list[float], fig: Figure | None = None
+) -> Figure:
     """Return zeta and N(zeta) against time with N's sign changes marked."""
-    fig, (top, bottom) = new_figure(
-        labels, r"Nussbaum gain $\zeta(t)$ and $N(\zeta)$ (grey: sign changes of $N$)", rows=2
-    )
+    title = r"Nussbaum gain $\zeta(t)$ and $N(\zeta)$ (grey: sign changes of $N$)"
+    fig, (top, bottom) = new_figure(labels, title, rows=2, fig=fig)
     top.plot(data["time"], data["zeta"], color="C0")
     top.set_ylabel(r"$\zeta$")
     bottom.plot(data["time"], data["N"], color="C1")
@@ -219,7 +251,7 @@ def nussbaum_figure(data: np.ndarray, labels: RunLabels, sign_change_times: list
 
 def run_figures(
     data: np.ndarray, labels: RunLabels, sign_change_times: list[float]
-) -> dict[str, Callable[[], Figure]]:
+) -> dict[str, Callable[..., Figure]]:
     """Return the figures of a run, by file stem, each as a function that draws it.
 
     Drawing on demand lets the caller render and drop one figure at a time.
@@ -235,38 +267,65 @@ def run_figures(
     Returns
     -------
     dict of str to callable returning Figure
+        Each callable takes an optional ``fig`` to draw on (cleared first).
     """
     return {
-        "positions": lambda: joint_figure(
-            data, labels, [("q_d", "$q_d$"), ("q", "$q$")], "angle [rad]",
+        "positions": partial(
+            joint_figure, data, labels, [("q_d", "$q_d$"), ("q", "$q$")], "angle [rad]",
             "Desired and actual joint positions",
         ),
-        "velocities": lambda: joint_figure(
-            data, labels, [("qd_d", r"$\dot q_d$"), ("qd", r"$\dot q$")],
+        "velocities": partial(
+            joint_figure, data, labels, [("qd_d", r"$\dot q_d$"), ("qd", r"$\dot q$")],
             "angular velocity [rad/s]", "Desired and actual joint velocities",
         ),
-        "tracking_error": lambda: error_figure(data, labels),
-        "psi": lambda: spiky_joint_figure(
-            data, labels, "Psi", r"$\Psi$", r"$\Psi$ [rad/s]",
+        "tracking_error": partial(error_figure, data, labels),
+        "psi": partial(
+            spiky_joint_figure, data, labels, "Psi", r"$\Psi$", r"$\Psi$ [rad/s]",
             r"Filtered PID error $\Psi = \dot e + 2\gamma e + \gamma^2 \int e$",
         ),
-        "nn_weights": lambda: scalar_figure(
-            data, labels, "psi_hat_norm", r"$\|\hat\psi\|$", "Norm of the NN weights"
+        "nn_weights": partial(
+            scalar_figure, data, labels, "psi_hat_norm", r"$\|\hat\psi\|$",
+            "Norm of the NN weights",
         ),
-        "control": lambda: spiky_joint_figure(
-            data, labels, "u", "$u$", f"u [{labels.command_unit}]", "Control input"
+        "control": partial(
+            spiky_joint_figure, data, labels, "u", "$u$", f"u [{labels.command_unit}]",
+            "Control input",
         ),
-        "nussbaum": lambda: nussbaum_figure(data, labels, sign_change_times),
+        "nussbaum": partial(nussbaum_figure, data, labels, sign_change_times),
     }  # fmt: skip
 
 
 def rendered(fig: Figure, fmt: str, dpi: float) -> bytes:
     """Return a figure rendered to `fmt` (png, svg, pdf) without date or version stamps."""
     buffer = io.BytesIO()
+    extra = {"pil_kwargs": {"compress_level": PNG_COMPRESS_LEVEL}} if fmt == "png" else {}
     # A fixed salt makes the SVG element ids, and so the file, the same on every run.
     with matplotlib.rc_context({"svg.hashsalt": "fmu-ctrl", "svg.fonttype": "path"}):
-        fig.savefig(buffer, format=fmt, dpi=dpi, metadata=STABLE_METADATA[fmt])
+        fig.savefig(buffer, format=fmt, dpi=dpi, metadata=STABLE_METADATA[fmt], **extra)
     return buffer.getvalue()
+
+
+class Sheet:
+    """One Figure on one Agg canvas on which the figures of a run are drawn in turn.
+
+    The Agg renderer, and with it matplotlib's caches of text metrics and
+    parsed mathtext, belongs to the canvas and is kept while the size and
+    resolution stay the same: every figure drawn here reuses what the ones
+    before it laid out.  The pixels are those of a figure drawn on its own.
+    """
+
+    def __init__(self) -> None:
+        self.figure = Figure(figsize=FIGURE_SIZE)
+        FigureCanvasAgg(self.figure)
+        self._showing: str | None = None
+
+    def show(self, stem: str, draw: Callable[..., Figure]) -> Figure:
+        """Return the sheet's figure with `stem` drawn on it (drawn again only if another was)."""
+        if self._showing != stem:
+            self._showing = None  # a draw that fails leaves nothing to reuse
+            draw(fig=self.figure)
+            self._showing = stem
+        return self.figure
 
 
 def figure_files(
@@ -275,12 +334,13 @@ def figure_files(
     sign_change_times: list[float],
     formats: tuple[str, ...] = ("png",),
     dpi: float = 110.0,
+    sheet: Sheet | None = None,
 ) -> dict[str, Callable[[], bytes]]:
     """Return every figure of a run in every requested format, by file name, to render.
 
     Nothing is drawn until a file's callable is called, so a caller can write
-    each file as it is rendered (results first, figures after); each figure is
-    drawn once for all its formats.
+    each file as it is rendered (results first, figures after); called in
+    order, each figure is drawn once for all its formats.
 
     Parameters
     ----------
@@ -291,20 +351,84 @@ def figure_files(
         Any of :data:`FORMATS`.
     dpi : float
         Resolution of PNG files (and of any raster part of the others).
+    sheet : Sheet, optional
+        Where to draw (one already used keeps its caches); a new one by default.
 
     Returns
     -------
     dict of str to callable
         ``{"positions.png": render, ...}``, ``render()`` returning the file's bytes.
     """
-    files: dict[str, Callable[[], bytes]] = {}
-    for stem, draw in run_figures(data, labels, sign_change_times).items():
-        figure = cache(draw)
-        for fmt in formats:
-            files[f"{stem}.{fmt}"] = partial(_render_drawn, figure, fmt, dpi)
-    return files
+    sheet = sheet if sheet is not None else Sheet()
+    drawings = run_figures(data, labels, sign_change_times)
+    return {name: partial(_render_on, sheet, stem, drawings[stem], fmt, dpi)
+            for name, (stem, fmt) in figure_file_names(formats).items()}  # fmt: skip
 
 
-def _render_drawn(figure: Callable[[], Figure], fmt: str, dpi: float) -> bytes:
-    """Return the bytes of a (cached) figure in one format."""
-    return rendered(figure(), fmt, dpi)
+def figure_file_names(formats: tuple[str, ...]) -> dict[str, tuple[str, str]]:
+    """Return the figure files of a run in writing order: ``{"positions.png": (stem, format)}``."""
+    return {f"{stem}.{fmt}": (stem, fmt) for stem in FIGURE_STEMS for fmt in formats}
+
+
+def _render_on(sheet: Sheet, stem: str, draw: Callable[..., Figure], fmt: str, dpi: float) -> bytes:
+    """Return the bytes of one figure, drawn on `sheet`, in one format."""
+    return rendered(sheet.show(stem, draw), fmt, dpi)
+
+
+def rehearsal_data(columns: list[str], stop_time: float, samples: int = 50) -> np.ndarray:
+    """Return made-up results with a run's columns over [0, stop_time], to rehearse on.
+
+    Smooth and positive, so every panel (the log one too) has something to
+    draw; the time axis, and so its ticks, is the run's.
+    """
+    data = np.zeros(samples, dtype=[(name, float) for name in columns])
+    data["time"] = np.linspace(0.0, stop_time, samples)
+    for k, name in enumerate(columns[1:]):
+        data[name] = 1.5 + np.cos(data["time"] + k)
+    return data
+
+
+def rehearse(
+    sheet: Sheet,
+    columns: list[str],
+    stop_time: float,
+    labels: RunLabels,
+    formats: tuple[str, ...],
+    dpi: float,
+    stop: Callable[[], bool],
+) -> None:
+    """Draw every figure once on made-up data, so the run's figures find matplotlib warm.
+
+    Loads the fonts, builds the mathtext parser and, on `sheet`'s renderer,
+    lays out the strings the run's figures will share with these: titles,
+    labels, legend entries, the time axis.  The last figure is also saved in
+    every format, which loads the writers.  Returns early once `stop()` says
+    the real results have come.
+
+    Parameters
+    ----------
+    sheet : Sheet
+        Where the run's figures will be drawn.
+    columns : list of str
+        The run's results columns, ``time`` first.
+    stop_time : float
+        End of the run's time axis.
+    labels : RunLabels
+    formats : tuple of str
+    dpi : float
+    stop : callable
+    """
+    data = rehearsal_data(columns, stop_time)
+    drawings = list(run_figures(data, labels, []).items())
+    for count, (stem, draw) in enumerate(drawings, start=1):
+        if stop():
+            return
+        fig = sheet.show(f"rehearsal {stem}", draw)
+        if count < len(drawings):
+            original = fig.dpi
+            fig.dpi = dpi  # as when saved: the same renderer, and so its caches
+            fig.canvas.draw()
+            fig.dpi = original
+        else:
+            for fmt in formats:
+                rendered(fig, fmt, dpi)

@@ -2,7 +2,15 @@
 
 import numpy as np
 
-from fmu_ctrl.plots import RunLabels, figure_files, rendered, run_figures
+from fmu_ctrl.plots import (
+    FIGURE_STEMS,
+    RunLabels,
+    Sheet,
+    figure_files,
+    rehearse,
+    rendered,
+    run_figures,
+)
 
 NAMES = ["time", "q_d[1]", "q[1]", "qd_d[1]", "qd[1]", "e[1]", "Psi[1]", "u[1]", "zeta", "N",
          "psi_hat_norm"]  # fmt: skip
@@ -67,3 +75,19 @@ def test_figure_files_names_every_figure_in_every_format():
              "nussbaum"}  # fmt: skip
     assert set(files) == {f"{s}.{f}" for s in stems for f in ("svg", "pdf")}
     assert files["control.svg"]().startswith(b"<?xml") and files["control.pdf"]()[:4] == b"%PDF"
+
+
+def test_figure_stems_are_the_figures_in_their_order():
+    assert tuple(run_figures(results(np.ones(5)), RunLabels("r"), [])) == FIGURE_STEMS
+
+
+def test_a_figure_drawn_on_a_used_sheet_is_the_figure_drawn_alone():
+    """The sheet reuses one canvas (and its caches): no trace of earlier figures may stay."""
+    data = results(np.sin(np.linspace(0, 6, 50)) * np.r_[1000.0, np.ones(49)])  # symlog u
+    files = figure_files(data, RunLabels("r"), [], dpi=30)
+    alone = {name: render() for name, render in files.items()}
+    sheet = Sheet()
+    rehearse(sheet, list(data.dtype.names), 3.0, RunLabels("other"), ("png",), 30, lambda: False)
+    shared = figure_files(data, RunLabels("r"), [], dpi=30, sheet=sheet)
+    for name in reversed(list(shared)):  # out of order, after a rehearsal on other data
+        assert shared[name]() == alone[name], name
