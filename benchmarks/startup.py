@@ -29,9 +29,12 @@ def timed(tree: Path, *args: str) -> float:
     """Wall seconds of ``python -m fmu_ctrl ARGS`` with `tree` first on the path."""
     env = {**os.environ, "PYTHONPATH": str(tree)}
     start = time.perf_counter()
-    subprocess.run([sys.executable, "-m", "fmu_ctrl", *args], env=env, cwd=tree,
-                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=False)  # fmt: skip
-    return time.perf_counter() - start
+    proc = subprocess.run([sys.executable, "-m", "fmu_ctrl", *args], env=env, cwd=tree,
+                          stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, check=False)  # fmt: skip
+    wall = time.perf_counter() - start
+    if proc.returncode not in (0, 2) or b"Traceback" in proc.stderr:  # --help exits 0
+        sys.exit(f"{tree}: fmu-ctrl {' '.join(args)} failed:\n{proc.stderr.decode()}")
+    return wall
 
 
 def simulate_times(tree: Path) -> tuple[float, float]:

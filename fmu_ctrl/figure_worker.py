@@ -31,10 +31,12 @@ processes are done.  Each line is one ``write`` shorter than
 ``PIPE_BUF``, so the two processes' lines never interleave.
 """
 
+import fcntl
 import os
 import pickle
 import select
 import signal
+import stat
 import subprocess
 import sys
 import tempfile
@@ -59,6 +61,8 @@ STALL_TIMEOUT = 120.0
 STOP_GRACE = 5.0
 #: Longest failure reason a report carries (keeps every line below PIPE_BUF).
 REASON_CHARS = 300
+#: Where a process lists its open file descriptors (Linux); without it, no helper is forked.
+PROC_FDS = "/proc/self/fd"
 #: One thread each for BLAS and OpenMP: the worker draws, and a pool would slow its start.
 WORKER_ENV = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 
@@ -434,19 +438,58 @@ def draw_taken(
     return True
 
 
+def own_open_files() -> None:
+    """Give this forked process file offsets of its own for the files it reads.
+
+    A forked process shares its parent's open file descriptions, and with
+    them the file offsets.  matplotlib reads glyphs from the font files it
+    holds open by a seek then a read, so two processes drawing at once would
+    read at each other's offsets (FreeType then fails on garbled glyphs).
+    Each read-only regular file is opened again, at the same offset, onto the
+    same descriptor number: every object holding it reads on as before.
+    """
+    for name in os.listdir(PROC_FDS):
+        fd = int(name)
+        try:
+            if fcntl.fcntl(fd, fcntl.F_GETFL) & os.O_ACCMODE != os.O_RDONLY:
+                continue
+            held = os.fstat(fd)
+            if not stat.S_ISREG(held.st_mode):
+                continue
+            again = os.open(os.readlink(f"{PROC_FDS}/{fd}"), os.O_RDONLY | os.O_CLOEXEC)
+        except OSError:  # closed meanwhile (the listing's own descriptor), or not reopenable
+            continue
+        try:
+            same = os.fstat(again)
+            if (same.st_dev, same.st_ino) == (held.st_dev, held.st_ino):
+                os.lseek(again, os.lseek(fd, 0, os.SEEK_CUR), os.SEEK_SET)
+                os.dup2(again, fd, inheritable=os.get_inheritable(fd))
+        finally:
+            os.close(again)
+
+
 def render(files: dict[str, Callable[[], bytes]], directory: Path) -> int:
     """Draw and write `files` in this process and a forked helper; return the exit status."""
     stems = list(dict.fromkeys(name.rsplit(".", 1)[0] for name in files))
     queue, fill = os.pipe()
     os.write(fill, bytes(range(len(stems))))  # a few bytes: never blocks
     os.close(fill)  # once the queue is empty a read returns b"": no more work
-    helper = os.fork() if hasattr(os, "fork") and len(stems) > 1 else None
-    if helper == 0:  # the helper: draw, then leave without running the parent's code
-        status = 1
-        try:
-            status = 0 if draw_taken(queue, stems, files, directory) else 1
-        finally:
-            os._exit(status)
+    # The helper needs descriptors of its own (own_open_files): where they can be listed.
+    helper = None
+    if len(stems) > 1 and os.path.isdir(PROC_FDS):
+        settled, settling = os.pipe()
+        helper = os.fork()
+        if helper == 0:  # the helper: draw, then leave without running the parent's code
+            status = 1
+            try:
+                own_open_files()
+                os.close(settling)  # the parent may read its files again
+                status = 0 if draw_taken(queue, stems, files, directory) else 1
+            finally:
+                os._exit(status)
+        os.close(settling)
+        os.read(settled, 1)  # b"" once the helper has its own offsets (or has died)
+        os.close(settled)
     ok = draw_taken(queue, stems, files, directory)
     if helper:
         os.waitpid(helper, 0)  # it reports its own files and failures

@@ -1,6 +1,7 @@
 """The figure worker: files written by it, a dead or hung worker replaced, failures named."""
 
 import json
+import os
 import signal
 import warnings
 from dataclasses import replace
@@ -12,7 +13,12 @@ from conftest import PAPER
 
 from fmu_ctrl import simulate
 from fmu_ctrl.exceptions import FmuCtrlWarning
-from fmu_ctrl.figure_worker import FigureFailed, figure_worker_for, render_request
+from fmu_ctrl.figure_worker import (
+    FigureFailed,
+    figure_worker_for,
+    own_open_files,
+    render_request,
+)
 from fmu_ctrl.output import write_outputs
 from fmu_ctrl.output_directory import MANIFEST_NAME, OutputDirectory, OutputWriteError
 from fmu_ctrl.plots import FIGURE_STEMS
@@ -116,3 +122,26 @@ def test_a_file_the_worker_cannot_write_ends_the_run_with_its_name(tmp_path, sho
         written_by(tmp_path, short_run, unwritable)
     assert (tmp_path / "out" / "results.csv").exists()
     assert not (tmp_path / "out" / "summary.json").exists()
+
+
+def test_the_forked_helper_reads_its_files_at_offsets_of_its_own(tmp_path):
+    """matplotlib reads glyphs by seek-then-read on font files the two processes share."""
+    path = tmp_path / "font"
+    path.write_bytes(bytes(range(256)) * 4)
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.lseek(fd, 10, os.SEEK_SET)
+        pid = os.fork()
+        if pid == 0:  # the helper's side: its offset starts where the parent's was
+            code = 1
+            try:
+                own_open_files()
+                code = 0 if os.lseek(fd, 0, os.SEEK_CUR) == 10 else 2
+                os.lseek(fd, 500, os.SEEK_SET)
+            finally:
+                os._exit(code)
+        _, status = os.waitpid(pid, 0)
+        assert os.waitstatus_to_exitcode(status) == 0
+        assert os.lseek(fd, 0, os.SEEK_CUR) == 10  # the helper's seek did not move it here
+    finally:
+        os.close(fd)
