@@ -196,6 +196,11 @@ class FigureWorker:
 
     def close(self) -> None:
         """Stop the worker if it still runs, and reap it."""
+        if self._ended:
+            try:  # it said "end" (or closed its output) and is leaving on its own
+                self.process.wait(timeout=STOP_GRACE)
+            except subprocess.TimeoutExpired:
+                pass
         if self.process.poll() is None:
             # Before a request it has written nothing: no need to let it tidy up.
             self.stop(signal.SIGTERM if self._asked else signal.SIGKILL)
@@ -519,7 +524,9 @@ def worker_main() -> int:
     files = figure_files(request["data"], labels, request["times"], formats, dpi, sheet)
     status = render(files, Path(request["directory"]))
     report("end")
-    return status
+    # Every file is written and closed: skip the interpreter's teardown (matplotlib's
+    # caches take a noticeable time to free), which the parent would wait for.
+    os._exit(status)
 
 
 if __name__ == "__main__":

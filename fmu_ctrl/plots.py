@@ -39,6 +39,9 @@ STABLE_METADATA = {
 #: The figures of a run, by file stem, in the order they are written.
 FIGURE_STEMS = ("positions", "velocities", "tracking_error", "psi", "nn_weights", "control",
                 "nussbaum")  # fmt: skip
+#: The figures :func:`rehearse` draws: one per layout, between them log and symlog
+#: axes, a legend, the stop marker's text and most of the mathtext.
+REHEARSED = ("psi", "tracking_error")
 #: zlib level of PNG files: 1 costs a fifth of the default 6 for files about 10 % larger.
 PNG_COMPRESS_LEVEL = 1
 #: u is drawn on a symmetric-log axis when its peak exceeds this multiple of its
@@ -69,24 +72,47 @@ class RunLabels:
 
 
 def new_figure(
-    labels: RunLabels, title: str, rows: int = 1, fig: Figure | None = None
+    labels: RunLabels, title: str, rows: int = 1, sheet: "Sheet | None" = None
 ) -> tuple[Figure, list[Axes]]:
     """Return a figure with `rows` axes sharing the time axis, titled and laid out.
 
-    Drawn on `fig` (cleared first) when given, on a new Figure otherwise.
+    On `sheet`'s layout of that many panels when given, on a new Figure otherwise.
     """
-    if fig is None:
-        fig = Figure(figsize=FIGURE_SIZE)
-    else:
-        fig.clear()
-    axes = list(np.atleast_1d(fig.subplots(rows, 1, sharex=True, squeeze=False)[:, 0]))
-    fig.subplots_adjust(**MARGINS)
+    fig, axes = sheet.layout(rows) if sheet is not None else blank_layout(rows)
     fig.suptitle(title, x=MARGINS["left"], y=0.975, ha="left", fontsize=11)
     fig.text(MARGINS["left"], 0.905, f"scenario {labels.scenario}", fontsize=8, color="0.35")
+    return fig, axes
+
+
+def blank_layout(rows: int) -> tuple[Figure, list[Axes]]:
+    """Return a new figure on an Agg canvas with `rows` empty panels sharing the time axis."""
+    fig = Figure(figsize=FIGURE_SIZE)
+    FigureCanvasAgg(fig)
+    axes = list(np.atleast_1d(fig.subplots(rows, 1, sharex=True, squeeze=False)[:, 0]))
+    fig.subplots_adjust(**MARGINS)
     for ax in axes:
         ax.grid(True, alpha=0.3)
     axes[-1].set_xlabel("time [s]")
     return fig, axes
+
+
+def wipe(fig: Figure, axes: list[Axes]) -> None:
+    """Return a used layout to what :func:`blank_layout` made, keeping its axes and their ticks.
+
+    Removes every text of the figure and every line, patch, collection, text
+    and legend of the panels; resets the y scale (with it the locators and
+    formatters), the y label and the data limits.
+    """
+    for text in list(fig.texts):  # the title too: it is one of them
+        text.remove()
+    for ax in axes:
+        for artist in [*ax.lines, *ax.patches, *ax.collections, *ax.texts]:
+            artist.remove()
+        if ax.legend_ is not None:
+            ax.legend_.remove()
+        ax.set_yscale("linear")
+        ax.set_ylabel("")
+        ax.relim()  # no artists left: the next ones set the limits afresh
 
 
 def mark_stop(axes: list[Axes], labels: RunLabels) -> None:
@@ -115,7 +141,7 @@ def joint_figure(
     signals: list[tuple[str, str]],
     ylabel: str,
     title: str,
-    fig: Figure | None = None,
+    sheet: "Sheet | None" = None,
 ) -> Figure:
     """Return a figure with one line per joint and per signal.
 
@@ -127,14 +153,14 @@ def joint_figure(
     signals : list of (column prefix, label)
         Per-joint signals to draw; a prefix ending in ``_d`` is drawn dashed.
     ylabel, title : str
-    fig : Figure, optional
-        Drawn on (cleared first); a new Figure by default.
+    sheet : Sheet, optional
+        Drawn on its layout (see :class:`Sheet`); a new Figure by default.
 
     Returns
     -------
     matplotlib.figure.Figure
     """
-    fig, (ax,) = new_figure(labels, title, fig=fig)
+    fig, (ax,) = new_figure(labels, title, sheet=sheet)
     for prefix, label in signals:
         draw_joints(ax, data, prefix, label)
     ax.set_ylabel(ylabel)
@@ -161,14 +187,14 @@ def spiky_joint_figure(
     label: str,
     ylabel: str,
     title: str,
-    fig: Figure | None = None,
+    sheet: "Sheet | None" = None,
 ) -> Figure:
     """Return a per-joint signal on a symmetric-log axis when an initial spike would flatten it.
 
     The axis is linear within the signal's 90th percentile of |value| (shaded)
     and logarithmic beyond, so the transient and the steady state both show.
     """
-    fig, (ax,) = new_figure(labels, title, fig=fig)
+    fig, (ax,) = new_figure(labels, title, sheet=sheet)
     draw_joints(ax, data, prefix, label)
     values = joint_columns(data, prefix)
     threshold = spike_threshold(values)
@@ -197,9 +223,9 @@ def symlog_ticks(threshold: float, values: np.ndarray) -> list[float]:
     return [-v for v in reversed(positive)] + [0.0] + positive
 
 
-def error_figure(data: np.ndarray, labels: RunLabels, fig: Figure | None = None) -> Figure:
+def error_figure(data: np.ndarray, labels: RunLabels, sheet: "Sheet | None" = None) -> Figure:
     """Return the tracking error e(t) = q_d - q, linear above and |e| on a log axis below."""
-    fig, (top, bottom) = new_figure(labels, "Tracking error $e = q_d - q$", rows=2, fig=fig)
+    fig, (top, bottom) = new_figure(labels, "Tracking error $e = q_d - q$", rows=2, sheet=sheet)
     draw_joints(top, data, "e", "$e$")
     top.axhline(0.0, color="k", linewidth=0.5)
     top.set_ylabel("e [rad]")
@@ -221,10 +247,10 @@ def scalar_figure(
     column: str,
     ylabel: str,
     title: str,
-    fig: Figure | None = None,
+    sheet: "Sheet | None" = None,
 ) -> Figure:
     """Return a figure of one scalar column against time."""
-    fig, (ax,) = new_figure(labels, title, fig=fig)
+    fig, (ax,) = new_figure(labels, title, sheet=sheet)
     ax.plot(data["time"], data[column], color="C0")
     ax.set_ylabel(ylabel)
     mark_stop([ax], labels)
@@ -232,11 +258,14 @@ def scalar_figure(
 
 
 def nussbaum_figure(
-    data: np.ndarray, labels: RunLabels, sign_change_times: list[float], fig: Figure | None = None
+    data: np.ndarray,
+    labels: RunLabels,
+    sign_change_times: list[float],
+    sheet: "Sheet | None" = None,
 ) -> Figure:
     """Return zeta and N(zeta) against time with N's sign changes marked."""
     title = r"Nussbaum gain $\zeta(t)$ and $N(\zeta)$ (grey: sign changes of $N$)"
-    fig, (top, bottom) = new_figure(labels, title, rows=2, fig=fig)
+    fig, (top, bottom) = new_figure(labels, title, rows=2, sheet=sheet)
     top.plot(data["time"], data["zeta"], color="C0")
     top.set_ylabel(r"$\zeta$")
     bottom.plot(data["time"], data["N"], color="C1")
@@ -267,7 +296,7 @@ def run_figures(
     Returns
     -------
     dict of str to callable returning Figure
-        Each callable takes an optional ``fig`` to draw on (cleared first).
+        Each callable takes an optional ``sheet`` to draw on (:class:`Sheet`).
     """
     return {
         "positions": partial(
@@ -306,26 +335,35 @@ def rendered(fig: Figure, fmt: str, dpi: float) -> bytes:
 
 
 class Sheet:
-    """One Figure on one Agg canvas on which the figures of a run are drawn in turn.
+    """Where the figures of a run are drawn in turn: one prepared layout per panel count.
 
-    The Agg renderer, and with it matplotlib's caches of text metrics and
-    parsed mathtext, belongs to the canvas and is kept while the size and
-    resolution stay the same: every figure drawn here reuses what the ones
-    before it laid out.  The pixels are those of a figure drawn on its own.
+    Each layout (a Figure on an Agg canvas, its panels and their ticks) is
+    made once and wiped between figures (:func:`wipe`) instead of built
+    again: making axes and ticks is a third of a figure's cost.  The canvas
+    keeps its Agg renderer, and with it matplotlib's caches of text metrics
+    and parsed mathtext, while the size and resolution stay the same.  A
+    figure drawn here has the pixels of the same figure drawn on a new Figure
+    (``tests/test_plots.py``).
     """
 
     def __init__(self) -> None:
-        self.figure = Figure(figsize=FIGURE_SIZE)
-        FigureCanvasAgg(self.figure)
-        self._showing: str | None = None
+        self._layouts: dict[int, tuple[Figure, list[Axes]]] = {}
+        self._showing: tuple[Callable[..., Figure], Figure] | None = None
 
-    def show(self, stem: str, draw: Callable[..., Figure]) -> Figure:
-        """Return the sheet's figure with `stem` drawn on it (drawn again only if another was)."""
-        if self._showing != stem:
+    def layout(self, rows: int) -> tuple[Figure, list[Axes]]:
+        """Return the layout with `rows` panels, wiped (made on first use)."""
+        if rows in self._layouts:
+            wipe(*self._layouts[rows])
+        else:
+            self._layouts[rows] = blank_layout(rows)
+        return self._layouts[rows]
+
+    def show(self, draw: Callable[..., Figure]) -> Figure:
+        """Return the figure `draw` draws, drawn here (again only if another was drawn since)."""
+        if self._showing is None or self._showing[0] is not draw:
             self._showing = None  # a draw that fails leaves nothing to reuse
-            draw(fig=self.figure)
-            self._showing = stem
-        return self.figure
+            self._showing = (draw, draw(sheet=self))
+        return self._showing[1]
 
 
 def figure_files(
@@ -361,7 +399,7 @@ def figure_files(
     """
     sheet = sheet if sheet is not None else Sheet()
     drawings = run_figures(data, labels, sign_change_times)
-    return {name: partial(_render_on, sheet, stem, drawings[stem], fmt, dpi)
+    return {name: partial(_render_on, sheet, drawings[stem], fmt, dpi)
             for name, (stem, fmt) in figure_file_names(formats).items()}  # fmt: skip
 
 
@@ -370,9 +408,9 @@ def figure_file_names(formats: tuple[str, ...]) -> dict[str, tuple[str, str]]:
     return {f"{stem}.{fmt}": (stem, fmt) for stem in FIGURE_STEMS for fmt in formats}
 
 
-def _render_on(sheet: Sheet, stem: str, draw: Callable[..., Figure], fmt: str, dpi: float) -> bytes:
+def _render_on(sheet: Sheet, draw: Callable[..., Figure], fmt: str, dpi: float) -> bytes:
     """Return the bytes of one figure, drawn on `sheet`, in one format."""
-    return rendered(sheet.show(stem, draw), fmt, dpi)
+    return rendered(sheet.show(draw), fmt, dpi)
 
 
 def rehearsal_data(columns: list[str], stop_time: float, samples: int = 50) -> np.ndarray:
@@ -397,13 +435,15 @@ def rehearse(
     dpi: float,
     stop: Callable[[], bool],
 ) -> None:
-    """Draw every figure once on made-up data, so the run's figures find matplotlib warm.
+    """Draw and save figures of made-up data once, so the run's figures find matplotlib warm.
 
-    Loads the fonts, builds the mathtext parser and, on `sheet`'s renderer,
-    lays out the strings the run's figures will share with these: titles,
-    labels, legend entries, the time axis.  The last figure is also saved in
-    every format, which loads the writers.  Returns early once `stop()` says
-    the real results have come.
+    What the first figure of a process pays once: the fonts opened, the
+    mathtext parser built, the file writers loaded, the sheet's layouts made
+    (panels, ticks) and, on their renderers, the strings the run's figures
+    share with these laid out (labels, legend entries, the time axis).  One
+    figure of each layout (:data:`REHEARSED`), which is most of that for a
+    fraction of drawing them all; returns early once `stop()` says the
+    results have come.
 
     Parameters
     ----------
@@ -418,17 +458,10 @@ def rehearse(
     dpi : float
     stop : callable
     """
-    data = rehearsal_data(columns, stop_time)
-    drawings = list(run_figures(data, labels, []).items())
-    for count, (stem, draw) in enumerate(drawings, start=1):
+    drawings = run_figures(rehearsal_data(columns, stop_time), labels, [])
+    for stem in REHEARSED:
         if stop():
             return
-        fig = sheet.show(f"rehearsal {stem}", draw)
-        if count < len(drawings):
-            original = fig.dpi
-            fig.dpi = dpi  # as when saved: the same renderer, and so its caches
-            fig.canvas.draw()
-            fig.dpi = original
-        else:
-            for fmt in formats:
-                rendered(fig, fmt, dpi)
+        fig = sheet.show(drawings[stem])
+        for fmt in formats:
+            rendered(fig, fmt, dpi)

@@ -82,12 +82,22 @@ def test_figure_stems_are_the_figures_in_their_order():
 
 
 def test_a_figure_drawn_on_a_used_sheet_is_the_figure_drawn_alone():
-    """The sheet reuses one canvas (and its caches): no trace of earlier figures may stay."""
-    data = results(np.sin(np.linspace(0, 6, 50)) * np.r_[1000.0, np.ones(49)])  # symlog u
-    files = figure_files(data, RunLabels("r"), [], dpi=30)
-    alone = {name: render() for name, render in files.items()}
+    """The sheet wipes and reuses its layouts: no trace of the figure before may stay.
+
+    Forward then backward, so each figure follows its neighbours of the same
+    layout both ways: symlog after linear and back, log after linear and
+    back, a legend after none, a run marked stopped after one that was not.
+    """
+    u = np.sin(np.linspace(0, 6, 20)) * np.r_[1000.0, np.ones(19)]  # a spike: symlog u, Psi
+    data = results(u)
+    stopped, finished = RunLabels("r", status="failed", end_time=0.5), RunLabels("r")
+    alone = {
+        (stem, labels.status): figure_files(data, labels, [0.2], dpi=20)[f"{stem}.png"]()
+        for stem, labels in [*((s, stopped) for s in FIGURE_STEMS), ("psi", finished)]
+    }
+    order = [*FIGURE_STEMS, *reversed(FIGURE_STEMS)]
     sheet = Sheet()
-    rehearse(sheet, list(data.dtype.names), 3.0, RunLabels("other"), ("png",), 30, lambda: False)
-    shared = figure_files(data, RunLabels("r"), [], dpi=30, sheet=sheet)
-    for name in reversed(list(shared)):  # out of order, after a rehearsal on other data
-        assert shared[name]() == alone[name], name
+    rehearse(sheet, list(data.dtype.names), 3.0, RunLabels("other"), ("png",), 20, lambda: False)
+    for stem, labels in [*((s, stopped) for s in order), ("psi", finished)]:
+        drawn = figure_files(data, labels, [0.2], dpi=20, sheet=sheet)[f"{stem}.png"]()
+        assert drawn == alone[stem, labels.status], (stem, labels.status)
