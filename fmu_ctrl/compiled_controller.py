@@ -1,11 +1,13 @@
 """The Nussbaum PID compiled from ``controller_fmu/src``, called through ctypes.
 
 The C equations (``nussbaum_pid.c``) are the same as :mod:`fmu_ctrl.controller`
-in the same order of operations; ``npid_sampler.c`` does one sample of the
-sampled loop in one foreign call: reference, command, limit checks and the
-forward-Euler step of the controller's state.  The shared library is compiled
-with the system C compiler and cached under ``controller_fmu/build/`` keyed by
-a hash of its sources and flags, as the plant FMU is.  The Python controller
+in the same order of operations, and ``npid_deployment.c`` those of the
+deployment layer (:mod:`fmu_ctrl.deployment`); ``npid_sampler.c`` does one
+sample of the sampled loop in one foreign call: reference, command (the law's
+or the layer's), limit checks and the step of the controller's state.  The
+shared library is compiled with the system C compiler and cached under
+``controller_fmu/build/`` keyed by a hash of its sources and flags, as the
+plant FMU is.  The Python controller
 stays the readable reference; the tests hold this one to it at 1e-12.
 """
 
@@ -13,14 +15,22 @@ from __future__ import annotations
 
 import ctypes
 import hashlib
+import math
 import os
 import subprocess
 import tempfile
-from ctypes import POINTER, Structure, byref, c_double, c_int
+from ctypes import POINTER, Structure, byref, c_double, c_int, c_long
 from pathlib import Path
 
 from fmu_ctrl.build import _binary_platform, _compiler
 from fmu_ctrl.controller import NussbaumPID
+from fmu_ctrl.deployment import (
+    ANTI_WINDUP,
+    DISCRETIZATIONS,
+    BoundCounts,
+    Deployment,
+    bounds_summary,
+)
 from fmu_ctrl.exceptions import BuildError
 from fmu_ctrl.nussbaum import NUSSBAUM_FUNCTIONS
 from fmu_ctrl.reference import SinusoidReference
@@ -29,7 +39,7 @@ from fmu_ctrl.reference import SinusoidReference
 CONTROLLER_DIR: Path = Path(__file__).resolve().parent.parent / "controller_fmu"
 
 #: The equations (shared with the controller FMU) and the sampler glue.
-EQUATION_SOURCES = ("nussbaum_pid.c", "nussbaum_pid.h")
+EQUATION_SOURCES = ("npid_deployment.c", "npid_deployment.h", "nussbaum_pid.c", "nussbaum_pid.h")
 SAMPLER_SOURCES = ("npid_sampler.c", "npid_sampler.h")
 
 # No FMA contraction: the C products and sums must round as Python's do.
@@ -37,6 +47,12 @@ CFLAGS = ("-std=c99", "-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-ffp-co
 
 #: Number of each Nussbaum function in the C code (the FMU's ``nussbaum`` parameter).
 NUSSBAUM_NUMBERS: dict[str, int] = {name: i + 1 for i, name in enumerate(NUSSBAUM_FUNCTIONS)}
+
+#: Numbers of the anti-windup schemes and discretisations in C (``NPID_AW_*``, ``NPID_EULER``).
+ANTI_WINDUP_NUMBERS: dict[str, int] = {"none": 1, "conditional": 2, "freeze": 3}
+DISCRETIZATION_NUMBERS: dict[str, int] = {"euler": 1, "exact": 2}
+assert set(ANTI_WINDUP_NUMBERS) == set(ANTI_WINDUP)
+assert set(DISCRETIZATION_NUMBERS) == set(DISCRETIZATIONS)
 
 #: Return codes of ``npid_sample``.
 OK, NONFINITE_MEASUREMENT, U_EXCEEDED, ZETA_EXCEEDED = 0, 1, 2, 3
@@ -65,6 +81,81 @@ class NpidParameters(Structure):
     ]
 
 
+class NpidDeployment(Structure):
+    """Mirror of ``NpidDeployment`` in ``npid_deployment.h`` (0 = a bound not given)."""
+
+    _fields_ = [
+        ("gain_bound", c_double),
+        ("u_max", Doubles),
+        ("rate_max", Doubles),
+        ("anti_windup", c_int),
+        ("discretization", c_int),
+        ("zeta_leak", c_double),
+        ("zeta_rate_max", c_double),
+        ("zeta_torque_scale", c_double),
+        ("zeta_dead_zone", c_double),
+        ("freeze_release", c_double),
+        ("soft_start", c_double),
+    ]
+
+
+class NpidDeploymentState(Structure):
+    """Mirror of ``NpidDeploymentState`` in ``npid_deployment.h``."""
+
+    _fields_ = [
+        ("u_last", Doubles),
+        ("e_last", Doubles),
+        ("has_e_last", c_int),
+        ("integrated", POINTER(c_int)),
+        ("guard_engaged", c_int),
+        ("psi_sq_at_guard", c_double),
+        ("u_cmd", Doubles),
+        ("at_limit", Doubles),
+        ("guard", c_double),
+        ("k_applied", c_double),
+        ("steps", c_long),
+        ("guard_steps", c_long),
+        ("saturated", POINTER(c_long)),
+        ("rate_limited", POINTER(c_long)),
+    ]
+
+
+def deployment_parameters(deployment: Deployment, gain_bound: float, joints: int) -> dict:
+    """Return the C layer's parameters of `deployment` (0 for a bound not given).
+
+    Parameters
+    ----------
+    deployment : Deployment
+    gain_bound : float
+        The enforced bound on K (``math.inf`` for none), as
+        :func:`fmu_ctrl.deployment.enforced_gain_bound` returns it.
+    joints : int
+
+    Returns
+    -------
+    dict
+        Field name of ``NpidDeployment`` -> value (per-joint limits as lists).
+    """
+    d = deployment
+
+    def given(value: float | None) -> float:
+        return 0.0 if value is None else float(value)
+
+    return {
+        "gain_bound": float(gain_bound),
+        "u_max": list(d.u_max) if d.u_max is not None else [0.0] * joints,
+        "rate_max": list(d.rate_max) if d.rate_max is not None else [0.0] * joints,
+        "anti_windup": ANTI_WINDUP_NUMBERS[d.anti_windup],
+        "discretization": DISCRETIZATION_NUMBERS[d.discretization],
+        "zeta_leak": float(d.zeta_leak),
+        "zeta_rate_max": given(d.zeta_rate_max),
+        "zeta_torque_scale": given(d.zeta_torque_scale),
+        "zeta_dead_zone": float(d.zeta_dead_zone),
+        "freeze_release": given(d.freeze_release),
+        "soft_start": float(d.soft_start),
+    }
+
+
 class NpidSampler(Structure):
     """Mirror of ``NpidSampler`` in ``npid_sampler.h``."""
 
@@ -85,6 +176,8 @@ class NpidSampler(Structure):
         ("scratch", Doubles),
         ("measured", Doubles),
         ("n_measured", c_int),
+        ("deployment", POINTER(NpidDeployment)),
+        ("deployed", POINTER(NpidDeploymentState)),
     ]
 
 
@@ -186,6 +279,10 @@ class CompiledController:
         The scenario's divergence limits.
     delay : bool
         Apply the command one sample later (a one-sample computation delay).
+    deployment : Deployment or None
+        The deployment layer (None: the paper's law alone).
+    gain_bound : float
+        With `deployment`: the bound on K its guard enforces (``math.inf``: none).
 
     Attributes
     ----------
@@ -204,6 +301,8 @@ class CompiledController:
         max_abs_u: float,
         max_zeta: float,
         delay: bool = False,
+        deployment: Deployment | None = None,
+        gain_bound: float = math.inf,
     ) -> None:
         name = next(k for k, f in NUSSBAUM_FUNCTIONS.items() if f is controller.nussbaum)
         n, nodes = controller.joints, controller.rbf.nodes
@@ -234,8 +333,40 @@ class CompiledController:
             self.q, self.qd, self.u, self.u_held, self.xi, self.dxi, self.terms, self._scratch,
             self.q, 0,
         )  # fmt: skip
+        self.deployed: NpidDeploymentState | None = None
+        if deployment is not None:
+            self._deploy(deployment, gain_bound)
         self._pointer = byref(self._sampler)
         self._sample = self._library.npid_sample
+
+    def _deploy(self, deployment: Deployment, gain_bound: float) -> None:
+        """Give the sampler the deployment layer, its parameters and its zeroed state."""
+        n = self.joints
+        values = deployment_parameters(deployment, gain_bound, n)
+        self._arrays["u_max"] = doubles(values.pop("u_max"))
+        self._arrays["rate_max"] = doubles(values.pop("rate_max"))
+        self._deployment = NpidDeployment(
+            u_max=self._arrays["u_max"], rate_max=self._arrays["rate_max"], **values
+        )
+        state = {name: doubles(n) for name in ("u_last", "e_last", "u_cmd", "at_limit")}
+        state["integrated"] = (c_int * n)(*([1] * n))
+        state["saturated"], state["rate_limited"] = (c_long * n)(), (c_long * n)()
+        self._arrays |= state
+        self.deployed = NpidDeploymentState(**state)
+        self._sampler.deployment = ctypes.pointer(self._deployment)
+        self._sampler.deployed = ctypes.pointer(self.deployed)
+        self.gain_bound = gain_bound
+
+    def deployment_row(self) -> list[float]:
+        """Return the layer's results columns of the last sample (``deployment_column_names``)."""
+        s, n = self.deployed, self.joints
+        return [*s.u_cmd[:n], *s.at_limit[:n], s.guard, s.k_applied]
+
+    def deployment_summary(self) -> dict:
+        """Return the enforced bound and the fractions of samples at each bound (the summary's)."""
+        s, n = self.deployed, self.joints
+        counts = BoundCounts(s.steps, s.guard_steps, s.saturated[:n], s.rate_limited[:n])
+        return bounds_summary(self.gain_bound, counts)
 
     def read_from(self, q: ctypes.Array, qd: ctypes.Array, measured: ctypes.Array) -> None:
         """Read the measurements from other buffers from now on (e.g. the plant's).

@@ -141,6 +141,20 @@ class BoundCounts:
         }
 
 
+def bounds_summary(gain_bound: float, counts: BoundCounts) -> dict[str, Any]:
+    """Return the summary's ``deployment`` entry: ``K_bound`` (None if infinite) and the fractions.
+
+    Parameters
+    ----------
+    gain_bound : float
+        The bound on K the guard enforced (``math.inf``: none).
+    counts : BoundCounts
+        The steps at each bound over the run.
+    """
+    bound = gain_bound if math.isfinite(gain_bound) else None
+    return {"K_bound": bound, "fraction_of_steps": counts.fractions()}
+
+
 def deployment_column_names(joints: int) -> list[str]:
     """Return the extra results columns of a deployed run (:meth:`DeployedController.row`)."""
     per_joint = [f"u_cmd[{i}]" for i in range(1, joints + 1)]
@@ -227,8 +241,7 @@ class DeployedController:
 
     def summary(self) -> dict[str, Any]:
         """Return the enforced gain bound and the fraction of control steps at each bound."""
-        bound = self.gain_bound if math.isfinite(self.gain_bound) else None
-        return {"K_bound": bound, "fraction_of_steps": self.counts.fractions()}
+        return bounds_summary(self.gain_bound, self.counts)
 
     def row(self) -> list[float]:
         """Return the extra results columns of the last step (:func:`deployment_column_names`)."""

@@ -29,6 +29,7 @@ from fmu_ctrl.compiled_controller import (
     library_path,
 )
 from fmu_ctrl.controller import NussbaumPID
+from fmu_ctrl.deployment_setup import deployed_controller
 from fmu_ctrl.exceptions import InputError
 from fmu_ctrl.guards import refuse_non_finite
 from fmu_ctrl.heartbeat import beat
@@ -76,8 +77,6 @@ def python_only_feature(scenario: Scenario) -> str:
     """Return what of the scenario only the Python path implements, or ``""``."""
     if scenario.controller.type != "nussbaum_pid":
         return f"baseline controller ({scenario.controller.type})"
-    if scenario.controller.deployment is not None:
-        return "deployment layer (controller.deployment)"
     if scenario.plant.measurement_noise is not None:
         return "measurement noise (plant.measurement_noise)"
     return ""
@@ -123,10 +122,14 @@ class CompiledSampledRun:
         self.scenario, self.plant = scenario, plant
         self.recorder, self.progress = recorder, progress
         self.h = float(sim.period)
+        # The deployment layer's bound on K comes from the design review, as for the Python path.
+        law = deployed_controller(scenario, controller)
         self.compiled = CompiledController(
             controller, scenario.reference, self.h, sim.limits.max_abs_u, sim.limits.max_zeta,
-            sim.one_sample_delay,
+            sim.one_sample_delay, law.deployment if law else None,
+            law.gain_bound if law else math.inf,
         )  # fmt: skip
+        self.deployed = law is not None
         self.started = time.perf_counter()
         self.t = 0.0
         self.k = 0
@@ -150,6 +153,10 @@ class CompiledSampledRun:
             and self.scenario.plant.velocity_estimator is None
         )
         return self.raw_loop() if raw else self.general_loop()
+
+    def with_deployment(self, row: list[float]) -> list[float]:
+        """Return `row` with the deployment layer's columns appended when the layer is on."""
+        return row + self.compiled.deployment_row() if self.deployed else row
 
     def statistics(self) -> dict[str, int]:
         """Return the work counters (none if the plant never started advancing)."""
@@ -196,7 +203,7 @@ class CompiledSampledRun:
                             get_real(c, vr_y, n_y, y)
                         tau = y[tau_offset : tau_offset + n] if plant.has_torques else None
                         row = compiled_row(t, terms[:], y[:n], y[n : 2 * n], tau)
-                        message = recorder.add(row)
+                        message = recorder.add(self.with_deployment(row))
                         if message:
                             return message
                     if code != OK:
@@ -245,7 +252,7 @@ class CompiledSampledRun:
                 stepper.apply(compiled.u[:])
                 if k % record_every == 0:
                     row = compiled_row(t, terms[:], q, qd, plant.read_torques())
-                    message = recorder.add(row)
+                    message = recorder.add(self.with_deployment(row))
                     if message:
                         return message
                 if code != OK:
@@ -282,4 +289,6 @@ def run_sampled_compiled(
     run = CompiledSampledRun(scenario, plant, controller, recorder, progress)
     result = end_of_run(run, recorder, plant.identity, progress)
     result.controller_implementation = "compiled"
+    if run.deployed:
+        result.bounds = run.compiled.deployment_summary()
     return result

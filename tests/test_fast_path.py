@@ -90,3 +90,55 @@ def test_fmpy_keeps_its_ctypes_functions_where_the_fast_path_takes_them(tmp_path
         calls = raw_calls(plant)
         assert calls.get_real(calls.component, calls.vr_y, calls.n_y, calls.y) == 0
         assert list(calls.y[:2]) == pytest.approx([np.pi / 2, -np.pi / 2])
+
+
+#: Variants of scenarios/deployed.json (kappa = -I, 1 kHz, 150 N m limit, guard at 0.5 K_max(h)).
+DEPLOYED_VARIANTS = [
+    ("deployed.json", {}, {}),  # as shipped: guard from K_max(h), u_max, freeze + release
+    ("deployed.json", {"kappa": [[1.0, 0.0], [0.0, 1.0]]},  # guard acts: gain_bound, no limit
+     {"gain_guard_margin": None, "u_max": None, "gain_bound": 20.0}),
+    ("deployed.json", {}, {"gain_guard_margin": None, "gain_bound": 30.0, "u_max": [40.0, 20.0],
+                           "discretization": "exact", "anti_windup": "conditional",
+                           "rate_max": [2000.0, 3000.0], "soft_start": 0.5, "zeta_leak": 0.01,
+                           "zeta_rate_max": 50.0}),
+    ("deployed.json", {"delay": True}, {"gain_guard_margin": None, "gain_bound": 25.0,
+                                        "anti_windup": "none"}),
+    ("three_link.json", {}, {"gain_bound": 40.0, "u_max": 100.0, "zeta_dead_zone": 0.1,
+                             "zeta_torque_scale": 50.0, "freeze_release": 4.0}),
+]  # fmt: skip
+
+
+def deployed_scenario(tmp_path: Path, implementation: str, base: str, plant: dict, layer: dict):
+    doc = json.loads((ROOT / "scenarios" / base).read_text())
+    plant = dict(plant)
+    delay = plant.pop("delay", False)
+    doc["plant"] |= {"interface": "co_simulation", **plant}
+    block = doc["controller"].get("deployment", {}) | layer
+    doc["controller"]["deployment"] = {k: v for k, v in block.items() if v is not None}
+    doc["simulation"] = {"mode": "sampled", "period": 1e-3, "stop_time": 2.0,
+                         "output_interval": 1e-3, "one_sample_delay": delay,
+                         "controller_implementation": implementation}  # fmt: skip
+    path = tmp_path / f"{implementation}.json"
+    path.write_text(json.dumps(doc))
+    return load_scenario(path)
+
+
+@pytest.mark.parametrize(("base", "plant", "layer"), DEPLOYED_VARIANTS)
+def test_compiled_deployment_layer_equals_python_at_every_sample(tmp_path, base, plant, layer):
+    """Every recorded column (q, u, u_cmd, the flags, K applied) and the summary's fractions."""
+    runs = {}
+    for implementation in ("python", "compiled"):
+        result = simulate(deployed_scenario(tmp_path, implementation, base, plant, layer))
+        assert result.status == "ok", result.message
+        assert result.controller_implementation == implementation
+        runs[implementation] = result
+    python, compiled = runs["python"], runs["compiled"]
+    names = python.data.dtype.names
+    assert names == compiled.data.dtype.names and "K_applied" in names
+    assert len(python.data) == round(2.0 / 1e-3) + 1
+    np.testing.assert_allclose(q_and_u(compiled), q_and_u(python), rtol=0, atol=1e-12)
+    for name in names:
+        np.testing.assert_allclose(compiled.data[name], python.data[name], rtol=0, atol=1e-12)
+    assert compiled.bounds == python.bounds
+    fractions = python.bounds["fraction_of_steps"]
+    assert fractions["guard_active"] > 0 or max(fractions["u_saturated"]) > 0  # the layer acted

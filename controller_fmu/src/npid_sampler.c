@@ -1,10 +1,12 @@
 /*
  * npid_sampler.c - one sample of the Nussbaum PID for the Python master
  * (see npid_sampler.h).  The order is SampledRun's: refuse a non-finite
- * measurement, compute u, apply it (or the held one), check the command and
- * zeta limits, then xi <- xi + h dxi.
+ * measurement, compute u (the paper's law, or the deployment layer's
+ * command), apply it (or the held one), check the command and zeta limits,
+ * then step xi.
  */
 #include <math.h>
+#include <stddef.h>
 
 #include "npid_sampler.h"
 
@@ -37,7 +39,12 @@ NPID_EXPORT int npid_sample(NpidSampler *s, double t)
         return NPID_NONFINITE_MEASUREMENT;
     }
     npid_reference(&s->p, t, s->terms + NPID_T_Q_REF(n), s->terms + NPID_T_QD_REF(n));
-    npid_evaluate(&s->p, s->xi, s->q, s->qd, s->terms, s->dxi, s->scratch);
+    if (s->deployment != NULL) {
+        npid_deploy(&s->p, s->deployment, s->deployed, s->period, t, s->xi, s->q, s->qd,
+                    s->terms, s->dxi, s->scratch);
+    } else {
+        npid_evaluate(&s->p, s->xi, s->q, s->qd, s->terms, s->dxi, s->scratch);
+    }
     for (i = 0; i < n; i++) {
         if (s->delay) {
             s->u_out[i] = s->u_held[i];
@@ -53,7 +60,11 @@ NPID_EXPORT int npid_sample(NpidSampler *s, double t)
         status = NPID_ZETA_EXCEEDED;
     }
     if (status == NPID_OK && s->advance) {
-        npid_advance(npid_state_size(&s->p), s->period, s->xi, s->dxi);
+        if (s->deployment != NULL) {
+            npid_deploy_advance(&s->p, s->deployment, s->period, s->xi, s->dxi);
+        } else {
+            npid_advance(npid_state_size(&s->p), s->period, s->xi, s->dxi);
+        }
     }
     return status;
 }

@@ -8,6 +8,7 @@
 #ifndef NPID_SAMPLER_H
 #define NPID_SAMPLER_H
 
+#include "npid_deployment.h"
 #include "nussbaum_pid.h"
 
 /* Return codes of npid_sample. */
@@ -35,6 +36,8 @@ typedef struct {
     double *scratch;   /* 4 n + n_p */
     const double *measured; /* every measured output (torques too), checked finite */
     int n_measured;
+    const NpidDeployment *deployment; /* NULL: the paper's law alone */
+    NpidDeploymentState *deployed;    /* the layer's state (with deployment) */
 } NpidSampler;
 
 /* One sample at time t: reference, command, limit checks, Euler step. */
