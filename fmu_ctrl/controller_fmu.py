@@ -11,13 +11,17 @@ hash of the XML, compiled in and checked by ``fmi2Instantiate``.  The C
 sources (``controller_fmu/src``: the equations, shared with the master's
 compiled path, and the FMI glue) go into ``sources/`` of the FMU.
 
-The number of joints and of RBF nodes are fixed by the scenario (they size
-the variables); everything else is a settable parameter.
+The deployment layer (:mod:`fmu_ctrl.deployment`, in C ``npid_deployment.c``)
+is in every FMU, off unless the scenario has ``controller.deployment``; its
+parameters default to that block's values.  The number of joints and of RBF
+nodes are fixed by the scenario (they size the variables); everything else is
+a settable parameter.
 """
 
 from __future__ import annotations
 
 import hashlib
+import math
 import os
 import subprocess
 import tempfile
@@ -28,7 +32,16 @@ from pathlib import Path
 
 from fmu_ctrl.build import _binary_platform, _compiler, _fmi_headers, _write_zip
 from fmu_ctrl.codegen import _number, _unit_and_type_definitions
-from fmu_ctrl.compiled_controller import CONTROLLER_DIR, EQUATION_SOURCES, NUSSBAUM_NUMBERS
+from fmu_ctrl.compiled_controller import (
+    ANTI_WINDUP_NUMBERS,
+    CONTROLLER_DIR,
+    DISCRETIZATION_NUMBERS,
+    EQUATION_SOURCES,
+    NUSSBAUM_NUMBERS,
+    deployment_parameters,
+)
+from fmu_ctrl.deployment import Deployment
+from fmu_ctrl.deployment_setup import guard_gain_limit
 from fmu_ctrl.exceptions import BuildError
 from fmu_ctrl.rbf import RBFNetwork
 from fmu_ctrl.scenario import Scenario
@@ -78,6 +91,8 @@ class Variable:
         ``"Real"``, ``"Integer"`` or ``"Boolean"``.
     declared_type : str or None
         A SimpleType of the plant's type definitions (``"Angle"``, ...).
+    maximum : int
+        Integer variables (numbered choices): the largest number; the smallest is 1.
     """
 
     name: str
@@ -86,6 +101,7 @@ class Variable:
     start: float = 0.0
     type: str = "Real"
     declared_type: str | None = None
+    maximum: int = 0
 
     @property
     def variability(self) -> str:
@@ -120,8 +136,9 @@ def variable_groups(scenario: Scenario) -> list[tuple[str, list[Variable]]]:
             for i in joints
         ]  # fmt: skip
 
-    def scalar(name: str, value: float, what: str, kind: str = "Real", declared=None):
-        return [Variable(name, "parameter", what, value, kind, declared)]
+    def scalar(name: str, value: float, what: str, kind: str = "Real", declared=None,
+               maximum: int = 0):  # fmt: skip
+        return [Variable(name, "parameter", what, value, kind, declared, maximum)]
 
     groups = [
         ("VR_Q", per_joint("q", "input", "measured joint position", declared="Angle")),
@@ -137,6 +154,13 @@ def variable_groups(scenario: Scenario) -> list[tuple[str, list[Variable]]]:
                                                                         declared=d)]  # fmt: skip
     terms += [Variable(name, "output", what) for name, what in SCALAR_TERMS]
     groups.append(("VR_Q_D", terms))
+    layer = per_joint("u_cmd", "output", "deployment layer: command before the limits")
+    layer += per_joint("u_at_limit", "output", "deployment layer: 1 where a limit acted")
+    layer += [
+        Variable("guard_active", "output", "deployment layer: 1 when the gain guard acted"),
+        Variable("K_applied", "output", "deployment layer: the gain the plant saw"),
+    ]
+    groups.append(("VR_U_CMD", layer))
     groups += [
         ("VR_GAMMA", scalar("gamma", g.gamma, "linking parameter gamma")),
         ("VR_K_DELTA", scalar("k_delta", g.k_delta, "constant derivative gain k_Delta")),
@@ -147,7 +171,7 @@ def variable_groups(scenario: Scenario) -> list[tuple[str, list[Variable]]]:
         ("VR_INITIAL_ZETA", scalar("initial_zeta", c.initial_zeta, "zeta at the start")),
         ("VR_NUSSBAUM", scalar("nussbaum", NUSSBAUM_NUMBERS[c.nussbaum],
                                "Nussbaum function: 1 zeta2_cos, 2 exp_cos, 3 zeta_cos_sqrt",
-                               "Integer")),
+                               "Integer", maximum=len(NUSSBAUM_NUMBERS))),
         ("VR_WIDTH", scalar("rbf_width", c.rbf_width, "common width of the RBF nodes")),
         ("VR_CENTRE", [Variable(f"rbf_centre[{j}]", "parameter", f"centre of RBF node {j}",
                                 value) for j, value in enumerate(centres, 1)]),
@@ -165,7 +189,57 @@ def variable_groups(scenario: Scenario) -> list[tuple[str, list[Variable]]]:
                                          "take q_d, qd_d from the *_external inputs instead "
                                          "of the built-in cosines", "Boolean")),
     ]  # fmt: skip
-    return groups
+    return groups + deployment_groups(scenario, per_joint, scalar)
+
+
+def deployment_groups(scenario: Scenario, per_joint, scalar) -> list[tuple[str, list[Variable]]]:
+    """Return the deployment layer's parameters (docs/deployment.md), 0 for a bound not given.
+
+    The defaults are the scenario's ``controller.deployment`` block (the layer is
+    off without one); ``k_max`` is K_max(h) of the design review at the
+    scenario's period, which the FMU cannot compute (python-control): with
+    another ``period``, set it too (``fmu-ctrl check-gains`` prints it).
+    """
+    block = scenario.controller.deployment
+    d = block if block is not None else Deployment()
+    sampled = scenario.simulation.mode == "sampled"
+    k_max = guard_gain_limit(scenario) if block is not None and sampled else None
+    c = deployment_parameters(d, math.inf, scenario.joints)
+
+    def optional(value: float | None) -> float:
+        return 0.0 if value is None else float(value)
+
+    return [
+        ("VR_DEPLOYMENT", scalar("deployment", float(block is not None),
+                                 "deployment layer on (docs/deployment.md)", "Boolean")),
+        ("VR_GAIN_GUARD_MARGIN", scalar("gain_guard_margin", optional(d.gain_guard_margin),
+                                        "gain guard: K <= margin k_max (0: none)")),
+        ("VR_K_MAX", scalar("k_max", optional(k_max), "K_max(h) of the sampled loop at the "
+                            "smallest inertia, for the guard (fmu-ctrl check-gains)")),
+        ("VR_GAIN_BOUND", scalar("gain_bound", optional(d.gain_bound),
+                                 "absolute bound on K (0: none)")),
+        ("VR_U_MAX", per_joint("u_max", "parameter", "command limit |u| (0: none)", c["u_max"])),
+        ("VR_RATE_MAX", per_joint("rate_max", "parameter", "command rate limit per second "
+                                  "(0: none)", c["rate_max"])),
+        ("VR_ANTI_WINDUP", scalar("anti_windup", c["anti_windup"],
+                                  "anti-windup: 1 none, 2 conditional, 3 freeze", "Integer",
+                                  maximum=len(ANTI_WINDUP_NUMBERS))),
+        ("VR_DISCRETIZATION", scalar("discretization", c["discretization"],
+                                     "discretisation: 1 euler, 2 exact", "Integer",
+                                     maximum=len(DISCRETIZATION_NUMBERS))),
+        ("VR_ZETA_LEAK", scalar("zeta_leak", c["zeta_leak"], "zeta leak sigma_zeta, 1/s")),
+        ("VR_ZETA_RATE_MAX", scalar("zeta_rate_max", c["zeta_rate_max"],
+                                    "bound on |d zeta/dt|, 1/s (0: none)")),
+        ("VR_ZETA_TORQUE_SCALE", scalar("zeta_torque_scale", c["zeta_torque_scale"],
+                                        "zeta torque scale U (0: none)")),
+        ("VR_ZETA_DEAD_ZONE", scalar("zeta_dead_zone", c["zeta_dead_zone"],
+                                     "zeta dead zone delta on |Psi| (0: none)")),
+        ("VR_FREEZE_RELEASE", scalar("freeze_release", c["freeze_release"],
+                                     "release the freeze when |Psi|^2 > r times its value "
+                                     "at the guard's onset (0: never)")),
+        ("VR_SOFT_START", scalar("soft_start", c["soft_start"], "command ramp time T_s, s "
+                                 "(0: none)", declared="Time")),
+    ]  # fmt: skip
 
 
 def scenario_period(scenario: Scenario) -> float:
@@ -244,7 +318,7 @@ def _xml_without_guid(scenario: Scenario, guid: str) -> str:
         if v.declared_type is not None:
             typed = {"declaredType": v.declared_type, **typed}
         if v.type == "Integer":
-            typed |= {"min": "1", "max": str(len(NUSSBAUM_NUMBERS))}
+            typed |= {"min": "1", "max": str(v.maximum)}
         ET.SubElement(element, v.type, typed)
     structure = ET.SubElement(root, "ModelStructure")
     outputs = ET.SubElement(structure, "Outputs")

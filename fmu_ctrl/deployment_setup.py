@@ -46,20 +46,35 @@ def deployed_controller(scenario: Scenario, controller: NussbaumPID) -> Deployed
     deployment = scenario.controller.deployment
     if deployment is None:
         return None
-    k_max = None
-    if deployment.gain_guard_margin is not None:
-        inertia = scenario_inertia_range(scenario)
-        if inertia is None:
-            raise SimulationError(
-                "the gain guard needs the inertia range: set design.inertia_range"
-            )
-        g = scenario.controller.gains
-        k_max = sampled_gain_limit(
-            inertia[0], g.gamma, g.k_delta, float(scenario.simulation.period)
-        )
-        if k_max is None or not math.isfinite(k_max):
-            raise SimulationError(
-                "the gain guard has no K_max(h): the sampled gain window is empty"
-            )
-    bound = enforced_gain_bound(deployment, k_max)
+    bound = enforced_gain_bound(deployment, guard_gain_limit(scenario))
     return DeployedController(controller, deployment, float(scenario.simulation.period), bound)
+
+
+def guard_gain_limit(scenario: Scenario) -> float | None:
+    """Return K_max(h) for the scenario's gain guard, None when no guard margin is asked for.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        A sampled-mode scenario with ``controller.deployment``.
+
+    Returns
+    -------
+    float or None
+
+    Raises
+    ------
+    SimulationError
+        The guard is asked for but K_max(h) is unknown or the window is empty.
+    """
+    deployment = scenario.controller.deployment
+    if deployment is None or deployment.gain_guard_margin is None:
+        return None
+    inertia = scenario_inertia_range(scenario)
+    if inertia is None:
+        raise SimulationError("the gain guard needs the inertia range: set design.inertia_range")
+    g = scenario.controller.gains
+    k_max = sampled_gain_limit(inertia[0], g.gamma, g.k_delta, float(scenario.simulation.period))
+    if k_max is None or not math.isfinite(k_max):
+        raise SimulationError("the gain guard has no K_max(h): the sampled gain window is empty")
+    return k_max

@@ -17,6 +17,7 @@ from fmpy.validation import validate_fmu
 from fmu_ctrl.build import _compiler, _fmi_headers
 from fmu_ctrl.cli import main
 from fmu_ctrl.controller_fmu import export_controller
+from fmu_ctrl.deployment_setup import deployed_controller
 from fmu_ctrl.master import build_controller
 from fmu_ctrl.plant import open_plant
 from fmu_ctrl.scenario import load_scenario
@@ -178,3 +179,68 @@ def test_a_missing_scenario_is_one_line_and_exit_2(tmp_path, capsys):
     err = capsys.readouterr().err.splitlines()
     assert len(err) == 2 and all(str(missing) in line for line in err)
     assert not (tmp_path / "x.fmu").exists() and not (tmp_path / "x.ssp").exists()
+
+
+def deployed_run(scenario, steps: int) -> dict[str, np.ndarray]:
+    """q, qd and the applied u, u_cmd, guard flag and K applied of the Python layer per sample."""
+    law = deployed_controller(scenario, build_controller(scenario))
+    h, n = scenario.simulation.period, scenario.joints
+    xi = law.controller.initial_state().tolist()
+    rows: dict[str, list] = {"q": [], "qd": [], "u": [], "layer": []}
+    with open_plant(scenario.plant, n, "sampled") as plant:
+        for k in range(steps):
+            t = k * h
+            measured = plant.read_outputs()
+            q, qd = measured[:n], measured[n : 2 * n]
+            u, xi = law.step(t, xi, q, qd, *scenario.reference.evaluate_floats(t))
+            for key, value in zip(rows, (q, qd, u, law.row()), strict=True):
+                rows[key].append(value)
+            plant.set_inputs(u)
+            plant.do_step(t, h)
+    return {key: np.array(value) for key, value in rows.items()}
+
+
+def test_controller_fmu_with_the_deployment_layer_gives_the_python_layer_command(tmp_path):
+    """deployed.json's layer with a bound of 2 and a 20 N m limit, so both act within 1 s.
+
+    The Python layer has ``gain_bound`` 2; the FMU is set to margin 0.5 x k_max 4 instead
+    (settable parameters; K_max(h) itself would take a scan of seconds).
+    """
+    doc = json.loads((ROOT / "scenarios" / "deployed.json").read_text())
+    del doc["controller"]["deployment"]["gain_guard_margin"]
+    doc["controller"]["deployment"] |= {"gain_bound": 2.0, "u_max": 20.0}
+    doc["simulation"] |= {"stop_time": 1.0, "output_interval": 1e-3}
+    path = tmp_path / "deployed.json"
+    path.write_text(json.dumps(doc))
+    scenario = load_scenario(path)
+    h, steps, n = 1e-3, 1000, scenario.joints
+    fmu = export_controller(scenario, tmp_path / "NussbaumPID.fmu")
+    assert validate_fmu(str(fmu)) == []
+    starts = {v.name: v.start for v in read_model_description(str(fmu)).modelVariables}
+    assert starts["deployment"] == "true" and float(starts["gain_bound"]) == 2.0
+    assert float(starts["k_max"]) == 0.0 and float(starts["u_max[2]"]) == 20.0
+    assert int(starts["anti_windup"]) == 3 and float(starts["freeze_release"]) == 4.0
+    run = deployed_run(scenario, steps)
+    signals = np.zeros(steps, dtype=[("time", np.float64)] + [
+        (f"{s}[{i}]", np.float64) for s in ("q", "qd") for i in range(1, n + 1)])  # fmt: skip
+    signals["time"] = np.arange(steps) * h
+    for s in ("q", "qd"):
+        for i in range(n):
+            signals[f"{s}[{i + 1}]"] = run[s][:, i]
+    layer = [f"u_cmd[{i}]" for i in range(1, n + 1)] + [f"u_at_limit[{i}]" for i in range(1, n + 1)]
+    result = simulate_fmu(str(fmu), start_time=0.0, stop_time=steps * h, output_interval=h,
+                          input=signals, start_values={"gain_guard_margin": 0.5, "k_max": 4.0,
+                                                       "gain_bound": 0.0},
+                          output=[f"u[{i}]" for i in range(1, n + 1)] + layer
+                          + ["guard_active", "K_applied"])  # fmt: skip
+    u = np.column_stack([result[f"u[{i}]"] for i in range(1, n + 1)])
+    np.testing.assert_allclose(u[1:], run["u"], rtol=0, atol=1e-12)
+    columns = np.column_stack([result[c] for c in [*layer, "guard_active", "K_applied"]])
+    np.testing.assert_allclose(columns[1:], run["layer"], rtol=0, atol=1e-12)
+    assert run["layer"][:, 2 * n].any() and np.max(np.abs(run["u"])) == 20.0  # guard, limit
+
+
+def test_the_layer_is_off_and_its_parameters_there_without_a_deployment_block(exported):
+    starts = {v.name: v.start for v in read_model_description(str(exported[1])).modelVariables}
+    assert starts["deployment"] == "false" and float(starts["k_max"]) == 0.0
+    assert float(starts["u_max[1]"]) == 0.0 and int(starts["anti_windup"]) == 3

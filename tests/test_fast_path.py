@@ -96,14 +96,14 @@ def test_fmpy_keeps_its_ctypes_functions_where_the_fast_path_takes_them(tmp_path
 DEPLOYED_VARIANTS = [
     ("deployed.json", {}, {}),  # as shipped: guard from K_max(h), u_max, freeze + release
     ("deployed.json", {"kappa": [[1.0, 0.0], [0.0, 1.0]]},  # guard acts: gain_bound, no limit
-     {"gain_guard_margin": None, "u_max": None, "gain_bound": 20.0}),
-    ("deployed.json", {}, {"gain_guard_margin": None, "gain_bound": 30.0, "u_max": [40.0, 20.0],
+     {"gain_guard_margin": None, "u_max": None, "gain_bound": 3.0}),
+    ("deployed.json", {}, {"gain_guard_margin": None, "gain_bound": 2.0, "u_max": [40.0, 20.0],
                            "discretization": "exact", "anti_windup": "conditional",
                            "rate_max": [2000.0, 3000.0], "soft_start": 0.5, "zeta_leak": 0.01,
                            "zeta_rate_max": 50.0}),
-    ("deployed.json", {"delay": True}, {"gain_guard_margin": None, "gain_bound": 25.0,
+    ("deployed.json", {"delay": True}, {"gain_guard_margin": None, "gain_bound": 2.5,
                                         "anti_windup": "none"}),
-    ("three_link.json", {}, {"gain_bound": 40.0, "u_max": 100.0, "zeta_dead_zone": 0.1,
+    ("three_link.json", {}, {"gain_bound": 2.0, "u_max": 100.0, "zeta_dead_zone": 0.1,
                              "zeta_torque_scale": 50.0, "freeze_release": 4.0}),
 ]  # fmt: skip
 
@@ -141,4 +141,5 @@ def test_compiled_deployment_layer_equals_python_at_every_sample(tmp_path, base,
         np.testing.assert_allclose(compiled.data[name], python.data[name], rtol=0, atol=1e-12)
     assert compiled.bounds == python.bounds
     fractions = python.bounds["fraction_of_steps"]
-    assert fractions["guard_active"] > 0 or max(fractions["u_saturated"]) > 0  # the layer acted
+    assert fractions["guard_active"] > 0 or "gain_bound" not in layer  # the guard acted
+    assert max(fractions["u_saturated"]) > 0 or "u_max" in layer  # the shipped limit acted

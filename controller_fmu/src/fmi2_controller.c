@@ -15,7 +15,9 @@
  *
  * Calling-sequence checks follow the FMI 2.0 Co-Simulation state machine;
  * any call that returns fmi2Error puts the instance in the error state.  The
- * equations are in nussbaum_pid.c; nothing here computes the control law.
+ * equations are in nussbaum_pid.c and, when the parameter "deployment" is
+ * true, npid_deployment.c (the deployment layer: u is then the applied
+ * command, u_cmd the one before the limits); nothing here computes the law.
  */
 #include <math.h>
 #include <stdarg.h>
@@ -25,6 +27,7 @@
 #include "controller_api.h"
 #include "controller_description.h"
 #include "fmi2Functions.h"
+#include "npid_deployment.h"
 #include "nussbaum_pid.h"
 
 typedef enum {
@@ -54,6 +57,11 @@ typedef struct {
     double r[N_VARIABLES];    /* every variable, indexed by value reference */
     double xi[N_STATE], dxi[N_STATE], scratch[4 * N_JOINTS + N_NODES];
     NpidParameters p;         /* points into r */
+    NpidDeployment d;         /* the deployment layer's parameters (points into r) */
+    NpidDeploymentState ds;   /* its state, in the arrays below */
+    double u_last[N_JOINTS], e_last[N_JOINTS];
+    int integrated[N_JOINTS];
+    long saturated[N_JOINTS], rate_limited[N_JOINTS];
 } Instance;
 
 /* ---------------------------------------------------------------- logging */
@@ -337,6 +345,34 @@ static void point_parameters(Instance *inst)
     p->omega = r + VR_OMEGA;
     p->phase = r + VR_PHASE;
     p->offset = r + VR_OFFSET;
+    inst->d.u_max = r + VR_U_MAX;
+    inst->d.rate_max = r + VR_RATE_MAX;
+    inst->ds.u_last = inst->u_last;
+    inst->ds.e_last = inst->e_last;
+    inst->ds.integrated = inst->integrated;
+    inst->ds.u_cmd = inst->r + VR_U_CMD;
+    inst->ds.at_limit = inst->r + VR_U_CMD + N_JOINTS;
+    inst->ds.saturated = inst->saturated;
+    inst->ds.rate_limited = inst->rate_limited;
+}
+
+/* The deployment layer's parameters from r (npid_deployment.h: 0 = a bound not given). */
+static void set_deployment(Instance *inst)
+{
+    NpidDeployment *d = &inst->d;
+    const double *r = inst->r;
+
+    d->gain_bound =
+        npid_enforced_gain_bound(r[VR_GAIN_GUARD_MARGIN], r[VR_K_MAX], r[VR_GAIN_BOUND]);
+    d->anti_windup = (int)r[VR_ANTI_WINDUP];
+    d->discretization = (int)r[VR_DISCRETIZATION];
+    d->zeta_leak = r[VR_ZETA_LEAK];
+    d->zeta_rate_max = r[VR_ZETA_RATE_MAX];
+    d->zeta_torque_scale = r[VR_ZETA_TORQUE_SCALE];
+    d->zeta_dead_zone = r[VR_ZETA_DEAD_ZONE];
+    d->freeze_release = r[VR_FREEZE_RELEASE];
+    d->soft_start = r[VR_SOFT_START];
+    npid_deployment_reset(N_JOINTS, &inst->ds);
 }
 
 fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
@@ -435,6 +471,17 @@ static const char *bad_parameters(Instance *inst)
     if (isnan(npid_nussbaum((int)r[VR_NUSSBAUM], 0.0))) {
         return "nussbaum (must be 1, 2 or 3)";
     }
+    for (i = VR_GAIN_GUARD_MARGIN; i < N_VARIABLES; i++) {
+        if (controller_variables[i].type == TYPE_REAL && r[i] < 0.0) {
+            return controller_variables[i].name; /* deployment bounds: >= 0, 0 = none */
+        }
+    }
+    if (!(r[VR_ANTI_WINDUP] >= NPID_AW_NONE && r[VR_ANTI_WINDUP] <= NPID_AW_FREEZE)) {
+        return "anti_windup (must be 1, 2 or 3)";
+    }
+    if (!(r[VR_DISCRETIZATION] == NPID_EULER || r[VR_DISCRETIZATION] == NPID_EXACT)) {
+        return "discretization (must be 1 or 2)";
+    }
     return NULL;
 }
 
@@ -464,6 +511,7 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component c)
         inst->xi[i] = 0.0;
     }
     inst->xi[N_STATE - 1] = inst->r[VR_INITIAL_ZETA];
+    set_deployment(inst);
     inst->samples = 0;
     inst->mode = MODE_STEP_COMPLETE;
     return fmi2OK;
@@ -542,9 +590,17 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
         npid_reference(&inst->p, t, terms + NPID_T_Q_REF(N_JOINTS),
                        terms + NPID_T_QD_REF(N_JOINTS));
     }
-    npid_evaluate(&inst->p, inst->xi, inst->r + VR_Q, inst->r + VR_QD, terms, inst->dxi,
-                  inst->scratch);
-    npid_advance(N_STATE, h, inst->xi, inst->dxi);
+    if (inst->r[VR_DEPLOYMENT] != 0.0) {
+        npid_deploy(&inst->p, &inst->d, &inst->ds, h, t, inst->xi, inst->r + VR_Q,
+                    inst->r + VR_QD, terms, inst->dxi, inst->scratch);
+        npid_deploy_advance(&inst->p, &inst->d, h, inst->xi, inst->dxi);
+        inst->r[VR_U_CMD + 2 * N_JOINTS] = inst->ds.guard;
+        inst->r[VR_U_CMD + 2 * N_JOINTS + 1] = inst->ds.k_applied;
+    } else {
+        npid_evaluate(&inst->p, inst->xi, inst->r + VR_Q, inst->r + VR_QD, terms, inst->dxi,
+                      inst->scratch);
+        npid_advance(N_STATE, h, inst->xi, inst->dxi);
+    }
     inst->samples++;
     return fmi2OK;
 }
