@@ -102,7 +102,7 @@ DEPLOYED_VARIANTS = [
                            "rate_max": [2000.0, 3000.0], "soft_start": 0.5, "zeta_leak": 0.01,
                            "zeta_rate_max": 50.0}),
     ("deployed.json", {"delay": True}, {"gain_guard_margin": None, "gain_bound": 2.5,
-                                        "anti_windup": "none"}),
+                                        "anti_windup": "none", "u_max": 10.0}),
     ("three_link.json", {}, {"gain_bound": 2.0, "u_max": 100.0, "zeta_dead_zone": 0.1,
                              "zeta_torque_scale": 50.0, "freeze_release": 4.0}),
 ]  # fmt: skip
@@ -142,4 +142,4 @@ def test_compiled_deployment_layer_equals_python_at_every_sample(tmp_path, base,
     assert compiled.bounds == python.bounds
     fractions = python.bounds["fraction_of_steps"]
     assert fractions["guard_active"] > 0 or "gain_bound" not in layer  # the guard acted
-    assert max(fractions["u_saturated"]) > 0 or "u_max" in layer  # the shipped limit acted
+    assert max(fractions["u_saturated"]) > 0 or layer.get("u_max", 0) is None  # a limit acted
