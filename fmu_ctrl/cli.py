@@ -89,6 +89,11 @@ def build_parser() -> argparse.ArgumentParser:
         help="with a sampled period: seconds of the scenario run sampled to check K(t) "
         "against the window (default 20, or the stop time if shorter)",
     )  # fmt: skip
+    check.add_argument(
+        "--one-sample-delay", action="store_true",
+        help="review the sampled loop with a one-sample computation delay (as the scenario's "
+        "simulation.one_sample_delay)",
+    )  # fmt: skip
     check.add_argument("--report", type=Path, help="write a Markdown review (PNGs beside it)")
     check.add_argument(
         "--sweep", type=Path, metavar="RUNS_CSV",
@@ -277,9 +282,10 @@ def run_check_gains(args: argparse.Namespace) -> int:
         request = design_request(
             args.scenario, gamma=n["--gamma"], k_delta=n["--k-delta"],
             unlinked=unlinked if unlinked[0] is not None else None,
-            inertia=inertia, period=n["--period"],
+            inertia=inertia, period=n["--period"], delay=args.one_sample_delay,
         )  # fmt: skip
-        review = review_gains(request.gains, request.inertia_range, request.period, trace)
+        review = review_gains(request.gains, request.inertia_range, request.period, trace,
+                              request.delay)  # fmt: skip
     except InputError:
         raise
     except (ArithmeticError, ValueError) as exc:  # overflow; LinAlgError on inf or nan
@@ -333,7 +339,8 @@ def sampled_window(
         duration = DEFAULT_CHECK_DURATION
     elif not (math.isfinite(duration) and duration > 0.0):
         raise InputError(f"--check-duration must be a finite number > 0, got {duration:g}")
-    return check_sampled_window(scenario, request.period, review.window, gains, duration)
+    return check_sampled_window(scenario, request.period, review.window, gains, duration,
+                                request.delay)  # fmt: skip
 
 
 def run_simulate(args: argparse.Namespace) -> int:

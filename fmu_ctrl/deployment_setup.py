@@ -3,7 +3,8 @@
 :mod:`fmu_ctrl.deployment` is pure math and takes the bound on K as a number;
 this module computes it, ``gain_guard_margin * K_max(h)`` with K_max(h) the
 upper edge of the sampled loop's stable gains at the smallest inertia of the
-design (:func:`fmu_ctrl.stability.sampled_stable_gains`, the value
+design (:func:`fmu_ctrl.stability.sampled_stable_gains`, with the one-sample
+computation delay when ``simulation.one_sample_delay`` is on: the value
 ``fmu-ctrl check-gains`` prints), and builds the layer the sampled loop steps.
 """
 
@@ -19,9 +20,14 @@ from fmu_ctrl.stability import linked_gains, sampled_stable_gains
 
 
 @cache
-def sampled_gain_limit(inertia: float, gamma: float, k_delta: float, period: float) -> float | None:
-    """Return K_max(h) of the sampled loop at inertia m- (cached: a scan takes seconds)."""
-    return sampled_stable_gains(inertia, linked_gains(gamma, k_delta), period).high
+def sampled_gain_limit(
+    inertia: float, gamma: float, k_delta: float, period: float, delay: bool = False
+) -> float | None:
+    """Return K_max(h) of the sampled loop at inertia m- (cached: a scan takes seconds).
+
+    With `delay`, of the loop with the one-sample computation delay (about half).
+    """
+    return sampled_stable_gains(inertia, linked_gains(gamma, k_delta), period, delay).high
 
 
 def deployed_controller(scenario: Scenario, controller: NussbaumPID) -> DeployedController | None:
@@ -74,7 +80,10 @@ def guard_gain_limit(scenario: Scenario) -> float | None:
     if inertia is None:
         raise SimulationError("the gain guard needs the inertia range: set design.inertia_range")
     g = scenario.controller.gains
-    k_max = sampled_gain_limit(inertia[0], g.gamma, g.k_delta, float(scenario.simulation.period))
+    sim = scenario.simulation
+    k_max = sampled_gain_limit(
+        inertia[0], g.gamma, g.k_delta, float(sim.period), sim.one_sample_delay
+    )
     if k_max is None or not math.isfinite(k_max):
         raise SimulationError("the gain guard has no K_max(h): the sampled gain window is empty")
     return k_max

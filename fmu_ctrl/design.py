@@ -152,7 +152,7 @@ def scenario_gain_bounds(scenario: Scenario) -> GainBounds:
     period = scenario_period(scenario)
     if period is None:
         return GainBounds(continuous.k_min, None)
-    sampled = gain_window(inertia, gains, period)
+    sampled = gain_window(inertia, gains, period, scenario.simulation.one_sample_delay)
     return GainBounds(continuous.k_min, sampled.k_max)
 
 
@@ -170,7 +170,10 @@ class DesignRequest:
     inertia_range : (float, float)
     period : float or None
     sources : mapping of str to str
-        For ``"gains"``, ``"inertia"`` and ``"period"``: where the value came from.
+        For ``"gains"``, ``"inertia"``, ``"period"`` and ``"delay"``: where the value came from.
+    delay : bool
+        Review the sampled loop with the one-sample computation delay
+        (``simulation.one_sample_delay`` or ``--one-sample-delay``).
     """
 
     name: str
@@ -179,6 +182,7 @@ class DesignRequest:
     inertia_range: tuple[float, float]
     period: float | None
     sources: Mapping[str, str]
+    delay: bool = False
 
 
 def design_request(
@@ -188,6 +192,7 @@ def design_request(
     unlinked: tuple[float, float, float] | None = None,
     inertia: tuple[float, float] | None = None,
     period: float | None = None,
+    delay: bool = False,
 ) -> DesignRequest:
     """Gather a review's inputs: a scenario, overridden by whatever the command line gives.
 
@@ -203,6 +208,8 @@ def design_request(
         Overrides the scenario's or the built-in arm's inertia range.
     period : float, optional
         Controller period h; overrides the scenario's ``simulation.period``.
+    delay : bool, optional
+        ``--one-sample-delay``: review with the delay whatever the scenario says.
 
     Returns
     -------
@@ -224,14 +231,25 @@ def design_request(
         period, period_source = scenario_period(scenario), "scenario simulation.period"
     else:
         period_source = "continuous controller"
+    delay, delay_source = requested_delay(scenario, delay)
     sources = MappingProxyType(
-        {"gains": gain_source, "inertia": inertia_source, "period": period_source}
-    )
+        {"gains": gain_source, "inertia": inertia_source, "period": period_source,
+         "delay": delay_source}
+    )  # fmt: skip
     if scenario is not None:
         name, digest = scenario.name, scenario.content_hash
     else:
-        name, digest = "command-line", inputs_hash(gains, inertia_range, period)
-    return DesignRequest(name, digest, gains, inertia_range, period, sources)
+        name, digest = "command-line", inputs_hash(gains, inertia_range, period, delay)
+    return DesignRequest(name, digest, gains, inertia_range, period, sources, delay)
+
+
+def requested_delay(scenario: Scenario | None, delay: bool) -> tuple[bool, str]:
+    """Return whether the sampled loop has the one-sample delay, and where that came from."""
+    if delay:
+        return True, "--one-sample-delay"
+    if scenario is not None and scenario.simulation.one_sample_delay:
+        return True, "scenario simulation.one_sample_delay"
+    return False, "none (simulation.one_sample_delay or --one-sample-delay adds it)"
 
 
 def requested_gains(
@@ -287,13 +305,20 @@ def requested_inertia(
     )
 
 
-def inputs_hash(gains: PIDGains, inertia_range: tuple[float, float], period: float | None) -> str:
+def inputs_hash(
+    gains: PIDGains,
+    inertia_range: tuple[float, float],
+    period: float | None,
+    delay: bool = False,
+) -> str:
     """Return the sha256 of the reviewed inputs' canonical JSON (a review without a scenario)."""
     document = {
         "gains": {"k_p": gains.k_p, "k_i": gains.k_i, "k_d": gains.k_d},
         "inertia_range": list(inertia_range),
         "period": period,
     }
+    if delay:  # only then: the hashes of reviews without it stay what they were
+        document["one_sample_delay"] = True
     canonical = json.dumps(document, sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(canonical.encode("ascii")).hexdigest()
 

@@ -94,9 +94,10 @@ def sampled_lines(review: GainReview) -> list[str]:
     s: GainWindow = review.sampled
     k_lo, k_hi = review.window
     verdict = "EMPTY" if review.window_empty else "not empty"
+    delay = ", one-sample computation delay" if review.delay else ""
     return [
         f"sampled loop, h = {number(review.period)} s (ZOH plant, forward-Euler integral, "
-        "measured velocity):",
+        f"measured velocity{delay}):",
         f"K_low(h) = {number(s.k_min)} at m+, K_max(h) = {number(s.k_max)} at m-"
         + ("" if s.is_interval else " (stable gains NOT one interval)"),
         f"window [max(K_min, K_low(h)), K_max(h)] = [{number(k_lo)}, {number(k_hi)}]: {verdict}",
@@ -206,6 +207,7 @@ def text_review(
         f"inertia         m- = {number(m_low)}, m+ = {number(m_high)} kg m^2 "
         f"[{request.sources['inertia']}]",
         f"period          {period_text(review.period)} [{request.sources['period']}]",
+        f"delay           {delay_text(request.delay)} [{request.sources['delay']}]",
         "",
         f"1. error polynomial {polynomial_text(p.coefficients)}",
         "   root                 damping    natural frequency [rad/s]",
@@ -225,6 +227,11 @@ def text_review(
         f"result          {'all checks pass' if review.passed else 'a check FAILED'}",
     ]
     return "\n".join(lines) + "\n"
+
+
+def delay_text(delay: bool) -> str:
+    """Return the computation delay of the reviewed sampled loop as text."""
+    return "one sample (the command of sample k is applied at k + 1)" if delay else "none"
 
 
 def period_text(period: float | None) -> str:
@@ -265,6 +272,7 @@ def markdown_review(
         f"| inertia range | m- = {number(m_low)}, m+ = {number(m_high)} kg m² "
         f"| {request.sources['inertia']} |",
         f"| controller | {period_text(review.period)} | {request.sources['period']} |",
+        f"| computation delay | {delay_text(request.delay)} | {request.sources['delay']} |",
         "",
         *(f"{line}" for line in gains_lines(request)[1:]),
         "",
@@ -345,6 +353,7 @@ def json_review(
     if review.sampled is not None:
         sampled = {
             "period": review.period,
+            "one_sample_delay": review.delay,
             "K_low": finite(review.sampled.k_min),
             "K_max": finite(review.sampled.k_max),
             "is_interval": review.sampled.is_interval,

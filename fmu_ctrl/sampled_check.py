@@ -111,7 +111,11 @@ def gain_guard_margin(scenario: Scenario) -> float | None:
 
 
 def sampled_check_scenario(
-    scenario: Scenario, period: float, duration: float, gains: tuple[float, float]
+    scenario: Scenario,
+    period: float,
+    duration: float,
+    gains: tuple[float, float],
+    delay: bool = False,
 ) -> Scenario:
     """Return `scenario` switched to sampled mode at `period`, cut to `duration`, figures off.
 
@@ -124,6 +128,8 @@ def sampled_check_scenario(
         Seconds to run at most; the scenario's stop time if that is shorter.
     gains : (gamma, k_delta)
         The reviewed linked gains (command-line overrides included).
+    delay : bool, optional
+        Run with the one-sample computation delay (as the review's sampled loop).
     """
     stop = min(duration, scenario.simulation.stop_time)
     record_every = max(1, math.floor(RECORD_SPACING / period * (1 + 1e-12)))
@@ -136,6 +142,7 @@ def sampled_check_scenario(
         period=period,
         substeps=old.substeps if old.mode == "sampled" else 1,
         output_interval=record_every * period,
+        one_sample_delay=delay,
     )
     controller_gains: NussbaumPIDGains = replace(
         scenario.controller.gains, gamma=gains[0], k_delta=gains[1]
@@ -162,6 +169,7 @@ def check_sampled_window(
     window: tuple[float | None, float | None],
     gains: tuple[float, float] | None,
     duration: float = DEFAULT_CHECK_DURATION,
+    delay: bool = False,
 ) -> SampledRun:
     """Run the scenario sampled at `period` and judge its K(t) against `window`.
 
@@ -178,6 +186,8 @@ def check_sampled_window(
         simulator cannot run.
     duration : float, optional
         Seconds of the scenario to run (its stop time if shorter).
+    delay : bool, optional
+        Run with the one-sample computation delay (the review's ``delay``).
 
     Returns
     -------
@@ -195,7 +205,7 @@ def check_sampled_window(
         why = "the window [K_min, K_max(h)] is empty: no K(t) can stay in it (not run)"
         return SampledRun(period, duration, window, why, guard_margin=margin)
     try:
-        result = run_scenario(sampled_check_scenario(scenario, period, duration, gains))
+        result = run_scenario(sampled_check_scenario(scenario, period, duration, gains, delay))
     except FmuCtrlError as exc:
         return unchecked(period, duration, window, f"the scenario cannot run: {exc}", margin)
     if result.status == "interrupted":

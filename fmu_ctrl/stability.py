@@ -207,13 +207,16 @@ def sampled_plant(inertia: float, period: float) -> control.StateSpace:
 
 
 def sampled_closed_loop(
-    plant: control.StateSpace, gains: PIDGains, gain: float
+    plant: control.StateSpace, gains: PIDGains, gain: float, delay: bool = False
 ) -> control.StateSpace:
     """Return the sampled closed loop as the master runs it.
 
     At each sample the controller reads q and the measured velocity q', forms
     ``Psi = -a1 q - q' + a0 z`` (``q_d = 0``) from its integral state z, holds
     ``u = K Psi`` for one period, and steps ``z <- z + h e`` by forward Euler.
+    With the one-sample computation delay (``simulation.one_sample_delay``)
+    the command computed at sample k is held from sample k + 1: a unit delay
+    z^-1 in series with the controller.
 
     Parameters
     ----------
@@ -222,21 +225,27 @@ def sampled_closed_loop(
     gains : PIDGains
     gain : float
         Effective gain K.
+    delay : bool
+        Add the one-sample computation delay.
 
     Returns
     -------
     control.StateSpace
-        States (q, q', z).
+        States (q, q', z), and the held command with the delay.
     """
     h = plant.dt
     pid = control.ss([[1.0]], [[-h, 0.0]], [[gain * gains.a0]], [[-gain * gains.a1, -gain]], h)
+    if delay:
+        pid = control.series(pid, control.ss([[0.0]], [[1.0]], [[1.0]], [[0.0]], h))
     # The controller's output is the command itself, so it is fed back with a plus sign.
     return control.feedback(plant, pid, sign=1)
 
 
-def sampled_stable(plant: control.StateSpace, gains: PIDGains, gain: float) -> bool:
+def sampled_stable(
+    plant: control.StateSpace, gains: PIDGains, gain: float, delay: bool = False
+) -> bool:
     """Return whether the sampled closed loop has all poles strictly inside the unit circle."""
-    return bool(np.max(np.abs(sampled_closed_loop(plant, gains, gain).poles())) < 1.0)
+    return bool(np.max(np.abs(sampled_closed_loop(plant, gains, gain, delay).poles())) < 1.0)
 
 
 @dataclass(frozen=True)
@@ -335,7 +344,9 @@ def routh_min_gain(inertia: float, gains: PIDGains) -> float | None:
     return inertia * gains.a0 / gains.a1 if gains.a0 > 0.0 and gains.a1 > 0.0 else None
 
 
-def sampled_stable_gains(inertia: float, gains: PIDGains, period: float) -> StableGains:
+def sampled_stable_gains(
+    inertia: float, gains: PIDGains, period: float, delay: bool = False
+) -> StableGains:
     """Return the gains K that make the sampled loop (ZOH, period h) of inertia m stable.
 
     Parameters
@@ -344,6 +355,8 @@ def sampled_stable_gains(inertia: float, gains: PIDGains, period: float) -> Stab
     gains : PIDGains
     period : float
         Controller period h.
+    delay : bool
+        The loop has the one-sample computation delay.
 
     Returns
     -------
@@ -352,7 +365,7 @@ def sampled_stable_gains(inertia: float, gains: PIDGains, period: float) -> Stab
     # Gain by gain on the state-space closed loop, not by root locus: the locus
     # goes through polynomials, whose roots near z = 1 (small h) are ill-conditioned.
     plant = sampled_plant(inertia, period)
-    return stable_gains(lambda k: sampled_stable(plant, gains, k))
+    return stable_gains(lambda k: sampled_stable(plant, gains, k, delay))
 
 
 def open_loop(inertia: float, gains: PIDGains) -> control.TransferFunction:
@@ -403,7 +416,10 @@ class GainWindow:
 
 
 def gain_window(
-    inertia_range: tuple[float, float], gains: PIDGains, period: float | None = None
+    inertia_range: tuple[float, float],
+    gains: PIDGains,
+    period: float | None = None,
+    delay: bool = False,
 ) -> GainWindow:
     """Return the window of effective gains stable for every inertia in [m-, m+].
 
@@ -414,6 +430,8 @@ def gain_window(
     gains : PIDGains
     period : float, optional
         Controller period h; None for the continuous loop.
+    delay : bool
+        Sampled loop: with the one-sample computation delay.
 
     Returns
     -------
@@ -423,8 +441,8 @@ def gain_window(
     if period is None:
         heavy = light = continuous_stable_gains(m_high, gains)
     else:
-        heavy = sampled_stable_gains(m_high, gains, period)
-        light = sampled_stable_gains(m_low, gains, period)
+        heavy = sampled_stable_gains(m_high, gains, period, delay)
+        light = sampled_stable_gains(m_low, gains, period, delay)
     return GainWindow(
         k_min=heavy.low,
         k_max=light.high,
@@ -510,7 +528,9 @@ def continuous_locus(inertia: float, gains: PIDGains, k_min: float) -> PoleLocus
     )
 
 
-def sampled_locus(inertia: float, gains: PIDGains, period: float, k_max: float) -> PoleLocus:
+def sampled_locus(
+    inertia: float, gains: PIDGains, period: float, k_max: float, delay: bool = False
+) -> PoleLocus:
     """Return the sampled loop's poles for K from 1e-3 to 1.5 times K_max."""
     plant = sampled_plant(inertia, period)
     ks = k_max * np.logspace(-3.0, math.log10(1.5), LOCUS_POINTS)
@@ -518,7 +538,9 @@ def sampled_locus(inertia: float, gains: PIDGains, period: float, k_max: float) 
         inertia=inertia,
         period=period,
         gains=tuple(float(k) for k in ks),
-        poles=tuple(sorted_poles(sampled_closed_loop(plant, gains, float(k)).poles()) for k in ks),
+        poles=tuple(
+            sorted_poles(sampled_closed_loop(plant, gains, float(k), delay).poles()) for k in ks
+        ),
     )
 
 
@@ -632,6 +654,8 @@ class GainReview:
     checks : tuple of Check
     recorded : RecordedGain or None
         A run's K(t) against the window, when one was given.
+    delay : bool
+        The sampled loop was reviewed with the one-sample computation delay.
     """
 
     gains: PIDGains
@@ -647,6 +671,7 @@ class GainReview:
     sampled_locus: PoleLocus | None
     checks: tuple[Check, ...]
     recorded: RecordedGain | None = None
+    delay: bool = False
 
     @property
     def passed(self) -> bool:
@@ -676,6 +701,7 @@ def review_gains(
     inertia_range: tuple[float, float],
     period: float | None = None,
     trace: tuple[str, np.ndarray, np.ndarray] | None = None,
+    delay: bool = False,
 ) -> GainReview:
     """Review a design: error polynomial, gain window, sampled loop, step response.
 
@@ -688,6 +714,8 @@ def review_gains(
         Controller period h > 0; None for a continuous controller.
     trace : (str, ndarray, ndarray), optional
         A run's K(t) as (source, times, gains), checked against K_max(h).
+    delay : bool
+        Review the sampled loop with the one-sample computation delay.
 
     Returns
     -------
@@ -696,7 +724,7 @@ def review_gains(
     m_low, m_high = inertia_range
     polynomial = error_polynomial_review(gains)
     continuous = gain_window(inertia_range, gains)
-    sampled = gain_window(inertia_range, gains, period) if period is not None else None
+    sampled = gain_window(inertia_range, gains, period, delay) if period is not None else None
     window = admissible_window(continuous, sampled)
     checks = [
         Check("error_polynomial_hurwitz", polynomial.hurwitz),
@@ -727,10 +755,11 @@ def review_gains(
             else None
         ),
         sampled_locus=(
-            sampled_locus(m_low, gains, period, sampled.k_max)
+            sampled_locus(m_low, gains, period, sampled.k_max, delay)
             if period is not None and sampled is not None and sampled.k_max is not None
             else None
         ),
         checks=tuple(checks),
         recorded=recorded,
+        delay=delay and period is not None,
     )

@@ -134,3 +134,37 @@ def test_the_review_says_the_guard_enforces_the_window_and_with_which_margin():
         for x in lines
     )  # fmt: skip
     assert lines[-1].startswith("K(t) stays in [1.44, 274.771]")
+
+
+def review_json(argv, capsys) -> tuple[int, dict]:
+    status, out, _ = run([*argv, "--json"], capsys)
+    return status, json.loads(out)
+
+
+def test_the_one_sample_delay_halves_k_max_and_fails_the_paper_at_1_ms(tmp_path, capsys):
+    """Measured: over 1.5 s at 1 ms the paper passes (peak K 24.7 < K_max 275), with the delay
+    K_max(h) is 137 and the run diverges at 1.46 s (the delay taken from the scenario's key)."""
+    status, plain = review_json([PAPER, "--period", "1e-3", "--check-duration", "1.5"], capsys)
+    assert status == 0 and plain["passed"] and plain["sampled"]["one_sample_delay"] is False
+    doc = json.loads(PAPER.read_text())
+    doc["simulation"] |= {"mode": "sampled", "period": 1e-3, "one_sample_delay": True}
+    delayed_path = tmp_path / "delayed.json"
+    delayed_path.write_text(json.dumps(doc))
+    status, delayed = review_json([delayed_path, "--check-duration", "1.5"], capsys)
+    assert status == 1 and not delayed["passed"]
+    assert delayed["sources"]["delay"] == "scenario simulation.one_sample_delay"
+    assert delayed["sampled"]["one_sample_delay"] is True
+    ratio = delayed["sampled"]["K_max"] / plain["sampled"]["K_max"]
+    assert 0.45 < ratio < 0.55  # the extra z^-1 roughly halves the sampled loop's bound
+    run_ = delayed["sampled_run"]
+    assert run_["status"] == "diverged" and run_["end_time"] < 1.5
+    assert plain["sampled_run"]["status"] == "ok"
+
+
+def test_one_sample_delay_flag_is_the_scenario_key():
+    from fmu_ctrl.design import design_request
+
+    flagged = design_request(PAPER, period=1e-3, delay=True)
+    plain = design_request(PAPER, period=1e-3)
+    assert flagged.delay and flagged.sources["delay"] == "--one-sample-delay"
+    assert not plain.delay and plain.sources["delay"].startswith("none")
