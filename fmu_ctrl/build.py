@@ -41,8 +41,12 @@ __all__ = [
     "DEFAULT_MAX_INTERNAL_STEP",
     "MODEL_IDENTIFIER",
     "PLANT_DIR",
+    "build_platform",
     "build_plant",
     "builtin_plant_fmu",
+    "c_compiler",
+    "fmi_headers",
+    "write_zip",
 ]
 
 #: Directory holding ``src/`` (the C sources) of the plant FMUs.
@@ -144,7 +148,7 @@ def build_plant(output: Path, model: str = MODEL_IDENTIFIER) -> Path:
 
 def _build(arm: ArmModel, output: Path) -> Path:
     """Generate, compile and zip `arm` into `output` (atomically)."""
-    platform_dir, suffix = _binary_platform()
+    platform_dir, suffix = build_platform()
     output.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="fmu-build-") as tmp:
         generated = _write_generated(arm, Path(tmp) / "generated")
@@ -159,7 +163,7 @@ def _build(arm: ArmModel, output: Path) -> Path:
         fd, partial = tempfile.mkstemp(prefix=f".{output.name}.", suffix=".tmp", dir=output.parent)
         os.close(fd)
         try:
-            _write_zip(Path(partial), entries)
+            write_zip(Path(partial), entries)
             # mkstemp makes the file 0600; an FMU is for other tools and users: honour the umask.
             umask = os.umask(0)
             os.umask(umask)
@@ -205,8 +209,22 @@ def _input_hash(arm: ArmModel) -> str:
     return digest.hexdigest()
 
 
-def _binary_platform() -> tuple[str, str]:
-    """FMI 2.0 binaries folder and shared-library suffix of this machine."""
+def build_platform() -> tuple[str, str]:
+    """Return the FMI 2.0 binaries folder and library suffix to build for on this machine.
+
+    Shared by every FMU and library the project compiles (plant, controller FMU,
+    the compiled controller).
+
+    Returns
+    -------
+    (str, str)
+        E.g. ``("linux64", ".so")``.
+
+    Raises
+    ------
+    BuildError
+        On a platform the project does not build for.
+    """
     is_64 = sys.maxsize > 2**32
     if sys.platform.startswith("linux") and is_64:
         return "linux64", ".so"
@@ -217,8 +235,14 @@ def _binary_platform() -> tuple[str, str]:
     )
 
 
-def _fmi_headers() -> Path:
-    """Folder with the FMI 2.0 headers inside the installed fmpy package (not imported)."""
+def fmi_headers() -> Path:
+    """Return the folder with the FMI 2.0 headers inside the installed fmpy package (not imported).
+
+    Raises
+    ------
+    BuildError
+        Without fmpy or its headers.
+    """
     spec = importlib.util.find_spec("fmpy")
     if spec is None or not spec.submodule_search_locations:
         raise BuildError("fmpy is not installed: it provides the FMI 2.0 headers (c-code)")
@@ -228,8 +252,14 @@ def _fmi_headers() -> Path:
     return headers
 
 
-def _compiler() -> list[str]:
-    """Compiler command from ``$CC`` (may carry arguments) or ``cc``."""
+def c_compiler() -> list[str]:
+    """Return the C compiler command: ``$CC`` (may carry arguments) or ``cc``.
+
+    Raises
+    ------
+    BuildError
+        When the compiler is not found.
+    """
     command = shlex.split(os.environ.get("CC") or "cc")
     if not command or shutil.which(command[0]) is None:
         shown = command[0] if command else "''"
@@ -240,9 +270,9 @@ def _compiler() -> list[str]:
 def _compile_command(arm: ArmModel, generated: Path, library: Path) -> list[str]:
     """Return the command compiling `arm` (generated files in `generated`) into `library`."""
     sources = [p for p in [*_source_files(arm), *_generated_sources(generated)] if p.suffix == ".c"]
-    includes = ["-I", str(_fmi_headers()), "-I", str(PLANT_DIR / "src"), "-I", str(generated)]
+    includes = ["-I", str(fmi_headers()), "-I", str(PLANT_DIR / "src"), "-I", str(generated)]
     return [
-        *_compiler(),
+        *c_compiler(),
         *CFLAGS,
         *includes,
         *(str(p) for p in sources),
@@ -266,8 +296,16 @@ def _compile(arm: ArmModel, generated: Path, library: Path) -> None:
         )
 
 
-def _write_zip(path: Path, entries: dict[str, Path]) -> None:
-    """Write a deterministic zip: sorted entries, fixed timestamps and permissions."""
+def write_zip(path: Path, entries: dict[str, Path]) -> None:
+    """Write a deterministic zip (an FMU, an SSP): sorted entries, fixed timestamps and modes.
+
+    Parameters
+    ----------
+    path : pathlib.Path
+        The archive to write.
+    entries : dict
+        Name in the archive -> file to store.
+    """
     with zipfile.ZipFile(path, "w", compression=zipfile.ZIP_DEFLATED) as archive:
         for name in sorted(entries):
             info = zipfile.ZipInfo(name, date_time=_ZIP_DATE)

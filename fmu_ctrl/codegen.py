@@ -204,7 +204,7 @@ _TYPES = [
 _NONNEGATIVE_TYPES = {"Mass", "Length", "Inertia"}
 
 
-def _number(value: float) -> str:
+def xml_number(value: float) -> str:
     """Shortest round-trip decimal of `value` (``5`` rather than ``5.0``)."""
     text = repr(float(value))
     return text[:-2] if text.endswith(".0") else text
@@ -224,7 +224,11 @@ def _interface(root: ET.Element, tag: str, arm: ArmModel, attributes: dict[str, 
     ET.SubElement(files, "File", {"name": "model_description.c"})
 
 
-def _unit_and_type_definitions(root: ET.Element) -> None:
+def unit_and_type_definitions(root: ET.Element) -> None:
+    """Append the UnitDefinitions and TypeDefinitions (Angle, Torque, ...) to a model description.
+
+    Shared by the plant's and the controller FMU's ``modelDescription.xml``.
+    """
     units = ET.SubElement(root, "UnitDefinitions")
     for name, base, display in _UNITS:
         unit = ET.SubElement(units, "Unit", {"name": name})
@@ -254,7 +258,7 @@ def _scalar_variable(parent: ET.Element, vr: int, v: _Variable, index: dict[str,
     element = ET.SubElement(parent, "ScalarVariable", attributes)
     real = {} if v.declared_type is None else {"declaredType": v.declared_type}
     if v.start is not None:
-        real["start"] = _number(v.start)
+        real["start"] = xml_number(v.start)
     if v.derivative_of is not None:
         real["derivative"] = str(index[v.derivative_of])
     ET.SubElement(element, "Real", real)
@@ -340,7 +344,7 @@ def _model_description_xml(arm: ArmModel) -> str:
             "canBeInstantiatedOnlyOncePerProcess": "false",
         },
     )
-    _unit_and_type_definitions(root)
+    unit_and_type_definitions(root)
     categories = ET.SubElement(root, "LogCategories")
     for name, what in [
         (
@@ -484,6 +488,9 @@ def _c_source(arm: ArmModel) -> str:
             "    0, /* event indicators */",
             "    1, /* Co-Simulation */",
             "    VR_MAX_INTERNAL_STEP,",
+            "    NULL, /* every variable is Real */",
+            "    0, /* Model Exchange too */",
+            "    0, NULL, /* no model data, no hook at fmi2ExitInitializationMode */",
             "};",
             "",
         ]

@@ -22,7 +22,7 @@ import tempfile
 from ctypes import POINTER, Structure, byref, c_double, c_int, c_long
 from pathlib import Path
 
-from fmu_ctrl.build import _binary_platform, _compiler
+from fmu_ctrl.build import build_platform, c_compiler
 from fmu_ctrl.controller import NussbaumPID
 from fmu_ctrl.deployment import (
     ANTI_WINDUP,
@@ -209,7 +209,7 @@ def library_path() -> Path:
     BuildError
         If there is no C compiler or compilation fails.
     """
-    _, suffix = _binary_platform()
+    _, suffix = build_platform()
     target = CONTROLLER_DIR / "build" / f"libnussbaum_pid-{_source_hash()[:12]}{suffix}"
     if not target.is_file():
         _compile_library(target)
@@ -222,7 +222,7 @@ def _compile_library(target: Path) -> None:
     fd, partial = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
     os.close(fd)
     sources = [str(p) for p in source_files() if p.suffix == ".c"]
-    command = [*_compiler(), *CFLAGS, *sources, "-o", partial, "-lm"]
+    command = [*c_compiler(), *CFLAGS, *sources, "-o", partial, "-lm"]
     try:
         result = subprocess.run(command, capture_output=True, text=True, check=False)
         if result.returncode != 0:

@@ -33,7 +33,7 @@ from pyssp_standard import SSD, SSV, Annotation, Connection, Transformation
 from pyssp_standard.common_content_ssc import TypeReal
 from pyssp_standard.ssd import Component, Connector, DefaultExperiment, ParameterBinding, System
 
-from fmu_ctrl.build import _write_zip, builtin_plant_fmu
+from fmu_ctrl.build import builtin_plant_fmu, write_zip
 from fmu_ctrl.controller_fmu import MODEL_IDENTIFIER, export_controller, scenario_period
 from fmu_ctrl.controller_fmu import variables as controller_variables
 from fmu_ctrl.exceptions import InputError
@@ -196,5 +196,5 @@ def export_ssp(scenario: Scenario, output: Path) -> Path:
             "resources/controller.ssv": folder / "controller.ssv",
         }
         output.parent.mkdir(parents=True, exist_ok=True)
-        _write_zip(output, entries)
+        write_zip(output, entries)
     return output

@@ -21,7 +21,7 @@ from fmpy import read_model_description
 from fmpy.fmi2 import fmi2ModelExchange
 from fmu_instance import Instance
 
-from fmu_ctrl.build import _compiler, _fmi_headers, builtin_plant_fmu
+from fmu_ctrl.build import builtin_plant_fmu, c_compiler, fmi_headers
 from fmu_ctrl.fmu_archive import binary_platform
 
 #: The repository root: the checkout under test.
@@ -162,8 +162,8 @@ def build_fault_fmu(target: Path, fault: str, interface: str, guid: str) -> Path
     platform_dir, suffix = binary_platform()
     library = target.with_suffix(suffix)
     command = [
-        *_compiler(), "-std=c99", "-Wall", "-Wextra", "-Werror", "-O1", "-fPIC", "-shared",
-        f"-DFAULT=FAULT_{fault.upper()}", "-I", str(_fmi_headers()),
+        *c_compiler(), "-std=c99", "-Wall", "-Wextra", "-Werror", "-O1", "-fPIC", "-shared",
+        f"-DFAULT=FAULT_{fault.upper()}", "-I", str(fmi_headers()),
         str(FAULT_DIR / "fault_plant.c"), "-o", str(library), "-lm",
     ]  # fmt: skip
     subprocess.run(command, check=True, capture_output=True, text=True)

@@ -14,7 +14,7 @@ from fmpy import extract, read_model_description, simulate_fmu
 from fmpy.fmi2 import FMU2Slave
 from fmpy.validation import validate_fmu
 
-from fmu_ctrl.build import _compiler, _fmi_headers
+from fmu_ctrl.build import c_compiler, fmi_headers
 from fmu_ctrl.cli import main
 from fmu_ctrl.controller_fmu import export_controller
 from fmu_ctrl.deployment_setup import deployed_controller
@@ -162,7 +162,7 @@ def test_the_sources_in_the_fmu_build_a_working_binary_on_their_own(exported, tm
         archive.extractall(tmp_path, sources)
     library = tmp_path / "rebuilt.so"
     c_files = sorted(str(p) for p in (tmp_path / "sources").glob("*.c"))
-    command = [*_compiler(), "-std=c99", "-shared", "-fPIC", "-I", str(_fmi_headers()),
+    command = [*c_compiler(), "-std=c99", "-shared", "-fPIC", "-I", str(fmi_headers()),
                "-I", str(tmp_path / "sources"), *c_files, "-o", str(library), "-lm"]  # fmt: skip
     subprocess.run(command, check=True, capture_output=True)
     rebuilt = ctypes.CDLL(str(library))

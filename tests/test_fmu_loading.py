@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 from test_fault_fmus import PLACES, fault_scenario, results
 
-from fmu_ctrl.build import _compiler
+from fmu_ctrl.build import c_compiler
 from fmu_ctrl.cli import main
 
 LIBRARY = "binaries/linux64/FaultPlant.so"
@@ -106,7 +106,7 @@ def library_without_fmi2_symbols(tmp_path: Path) -> bytes:
     source = tmp_path / "empty.c"
     source.write_text("int not_an_fmu = 1;\n")
     library = tmp_path / "empty.so"
-    subprocess.run([*_compiler(), "-shared", "-fPIC", str(source), "-o", str(library)],
+    subprocess.run([*c_compiler(), "-shared", "-fPIC", str(source), "-o", str(library)],
                    check=True, capture_output=True)  # fmt: skip
     return library.read_bytes()
 

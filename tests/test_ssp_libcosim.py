@@ -125,3 +125,31 @@ def test_libcosim_takes_the_step_size_from_the_osp_annotation(exported):
     q_lc = libcosim_q(ssp, 21, None)  # 0.2 s
     assert np.max(np.abs(q_lc - q_ours[1:21])) <= 1e-9
     assert len(q_lc) == 20
+
+
+def test_libcosim_runs_the_deployment_layer_at_5_khz_with_the_delay(tmp_path):
+    """deployed.json's layer in the controller FMU: 2 s at 5 kHz, libcosim vs our delayed run.
+
+    The bound is given (gain_bound 343.4 = 0.5 K_max(h) of the delayed loop at 0.2 ms, what
+    the guard would compute) so neither side scans for K_max(h).
+    """
+    doc = json.loads((ROOT / "scenarios" / "deployed.json").read_text())
+    doc["plant"]["kappa"] = [[1.0, 0.0], [0.0, 1.0]]
+    layer = doc["controller"]["deployment"]
+    del layer["gain_guard_margin"]
+    layer["gain_bound"] = 343.4
+    doc["simulation"] = {"mode": "sampled", "period": 2e-4, "stop_time": 2.0,
+                         "output_interval": EVERY * 2e-4, "one_sample_delay": True}  # fmt: skip
+    doc["output"] = {"figures": False}
+    path = tmp_path / "deployed-5khz.json"
+    path.write_text(json.dumps(doc))
+    ssp = tmp_path / "deployed.ssp"
+    assert main(["export-ssp", str(path), "-o", str(ssp)]) == 0
+    with zipfile.ZipFile(ssp) as archive:
+        ssv = archive.read("resources/controller.ssv").decode()
+    assert 'name="deployment"' in ssv and 'name="gain_bound"' in ssv and 'name="u_max[1]"' in ssv
+    q_ours, summary = ours(tmp_path, path)
+    assert summary["deployment"]["K_bound"] == 343.4
+    q_lc = libcosim_q(ssp, len(q_ours), 200_000)
+    assert len(q_ours) == round(2.0 / (EVERY * 2e-4)) + 1
+    assert np.max(np.abs(q_lc - q_ours[1:])) <= 1e-9

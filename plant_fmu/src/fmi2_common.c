@@ -195,7 +195,19 @@ fmi2Status refresh(Instance *inst, const char *fn)
     return fmi2OK;
 }
 
-static int check_vrs(Instance *inst, const char *fn, const fmi2ValueReference vr[], size_t nvr)
+static ModelType type_of(unsigned int vr)
+{
+    return model_info.types != NULL ? model_info.types[vr] : MODEL_REAL;
+}
+
+static const char *type_name(ModelType type)
+{
+    return type == MODEL_INTEGER ? "Integer" : type == MODEL_BOOLEAN ? "Boolean" : "Real";
+}
+
+/* Check value references: in range and of the accessed FMI type. */
+static int check_vrs(Instance *inst, const char *fn, const fmi2ValueReference vr[], size_t nvr,
+                     ModelType type)
 {
     size_t i;
 
@@ -209,8 +221,25 @@ static int check_vrs(Instance *inst, const char *fn, const fmi2ValueReference vr
                  (unsigned long)model_info.n_reals - 1);
             return 0;
         }
+        if (type_of(vr[i]) != type) {
+            fail(inst, fn, "%s (vr %u) is not a %s variable", model_info.reals[vr[i]].name,
+                 vr[i], type_name(type));
+            return 0;
+        }
     }
     return 1;
+}
+
+static int has_variables_of_type(ModelType type)
+{
+    size_t i;
+
+    for (i = 0; i < model_info.n_reals; i++) {
+        if (type_of((unsigned int)i) == type) {
+            return 1;
+        }
+    }
+    return 0;
 }
 
 /* May this variable be set in the current mode (FMI 2.0 rules for
@@ -230,6 +259,23 @@ static int settable(const Instance *inst, const ModelRealVariable *v)
     default:
         return 0;
     }
+}
+
+/* Check every reference before writing any, so a rejected call leaves the model unchanged. */
+static int check_settable(Instance *inst, const char *fn, const fmi2ValueReference vr[],
+                          size_t nvr)
+{
+    size_t i;
+
+    for (i = 0; i < nvr; i++) {
+        const ModelRealVariable *v = &model_info.reals[vr[i]];
+        if (!settable(inst, v)) {
+            fail(inst, fn, "variable \"%s\" (vr %u) cannot be set in %s", v->name, vr[i],
+                 mode_name(inst->mode));
+            return 0;
+        }
+    }
+    return 1;
 }
 
 /* Reject a value array that is NULL while values are requested. */
@@ -354,6 +400,7 @@ static void free_instance(Instance *inst)
 {
     fmi2CallbackFreeMemory free_memory = inst->cb.freeMemory;
 
+    free_memory(inst->data);
     free_memory(inst->work);
     free_memory(inst->r);
     free_memory(inst->name);
@@ -379,11 +426,13 @@ static int valid_instantiation(const fmi2CallbackFunctions *cb, fmi2String name,
         log_early(cb, name, "fmi2Instantiate: instanceName must be a non-empty string");
         return 0;
     }
-    if (type != fmi2ModelExchange && !(type == fmi2CoSimulation && model_info.co_simulation)) {
+    if (!(type == fmi2ModelExchange && !model_info.co_simulation_only) &&
+        !(type == fmi2CoSimulation && model_info.co_simulation)) {
         log_early(cb, name, "fmi2Instantiate: %s does not implement fmuType %d (%s)",
                   model_info.model_identifier, (int)type,
-                  model_info.co_simulation ? "Model Exchange and Co-Simulation only"
-                                           : "Model Exchange only");
+                  model_info.co_simulation_only ? "Co-Simulation only"
+                  : model_info.co_simulation    ? "Model Exchange and Co-Simulation only"
+                                                : "Model Exchange only");
         return 0;
     }
     if (guid == NULL || strcmp(guid, model_info.guid) != 0) {
@@ -417,7 +466,10 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     inst->r = (fmi2Real *)functions->allocateMemory(model_info.n_reals, sizeof(fmi2Real));
     inst->work = (fmi2Real *)functions->allocateMemory(N_WORK * model_info.n_states + 1,
                                                        sizeof(fmi2Real));
-    if (inst->name == NULL || inst->r == NULL || inst->work == NULL) {
+    inst->data = model_info.data_size > 0 ? functions->allocateMemory(1, model_info.data_size)
+                                          : NULL;
+    if (inst->name == NULL || inst->r == NULL || inst->work == NULL ||
+        (model_info.data_size > 0 && inst->data == NULL)) {
         log_early(functions, instanceName, "fmi2Instantiate: out of memory");
         free_instance(inst); /* freeMemory(NULL) is a no-op by the standard */
         return NULL;
@@ -494,10 +546,15 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component c)
             return fail(inst, "fmi2ExitInitializationMode", "%s must be positive and finite, got %g",
                         model_info.reals[model_info.max_step_vr].name, max_step);
         }
-        inst->mode = MODE_STEP_COMPLETE;
-    } else {
-        inst->mode = MODE_EVENT;
     }
+    if (model_info.exit_initialization != NULL) {
+        const char *why = model_info.exit_initialization(inst);
+
+        if (why != NULL) {
+            return fail(inst, "fmi2ExitInitializationMode", "%s", why);
+        }
+    }
+    inst->mode = inst->type == fmi2CoSimulation ? MODE_STEP_COMPLETE : MODE_EVENT;
     return fmi2OK;
 }
 
@@ -533,7 +590,8 @@ fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
     Instance *inst = (Instance *)c;
     size_t i;
 
-    if (!admit(inst, "fmi2GetReal", MODES_GET) || !check_vrs(inst, "fmi2GetReal", vr, nvr) ||
+    if (!admit(inst, "fmi2GetReal", MODES_GET) ||
+        !check_vrs(inst, "fmi2GetReal", vr, nvr, MODEL_REAL) ||
         !check_values(inst, "fmi2GetReal", value, nvr)) {
         return fmi2Error;
     }
@@ -552,18 +610,10 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
     Instance *inst = (Instance *)c;
     size_t i;
 
-    if (!admit(inst, "fmi2SetReal", MODES_SET) || !check_vrs(inst, "fmi2SetReal", vr, nvr) ||
-        !check_values(inst, "fmi2SetReal", value, nvr)) {
+    if (!admit(inst, "fmi2SetReal", MODES_SET) ||
+        !check_vrs(inst, "fmi2SetReal", vr, nvr, MODEL_REAL) ||
+        !check_values(inst, "fmi2SetReal", value, nvr) || !check_settable(inst, "fmi2SetReal", vr, nvr)) {
         return fmi2Error;
-    }
-    /* Check every reference before writing any, so a rejected call
-     * leaves the model unchanged. */
-    for (i = 0; i < nvr; i++) {
-        const ModelRealVariable *v = &model_info.reals[vr[i]];
-        if (!settable(inst, v)) {
-            return fail(inst, "fmi2SetReal", "variable \"%s\" (vr %u) cannot be set in %s",
-                        v->name, vr[i], mode_name(inst->mode));
-        }
     }
     for (i = 0; i < nvr; i++) {
         inst->r[vr[i]] = value[i];
@@ -572,22 +622,71 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
     return fmi2OK;
 }
 
+/* ------------------------- integer and boolean variables (kept as doubles) */
+
+/* Admit a typed access: with no variable of the type, only an empty one. */
+static int admit_typed(Instance *inst, const char *fn, unsigned int modes,
+                       const fmi2ValueReference vr[], size_t nvr, const void *values,
+                       ModelType type)
+{
+    if (!has_variables_of_type(type)) {
+        return no_variables_of_type(inst, fn, modes, type_name(type), nvr) == fmi2OK;
+    }
+    return admit(inst, fn, modes) && check_vrs(inst, fn, vr, nvr, type) &&
+           check_values(inst, fn, values, nvr);
+}
+
+static fmi2Status get_typed(fmi2Component c, const char *fn, const fmi2ValueReference vr[],
+                            size_t nvr, ModelType type, void *values)
+{
+    Instance *inst = (Instance *)c;
+    size_t i;
+
+    if (!admit_typed(inst, fn, MODES_GET, vr, nvr, values, type)) {
+        return fmi2Error;
+    }
+    for (i = 0; i < nvr; i++) {
+        double x = inst->r[vr[i]];
+        if (type == MODEL_INTEGER) {
+            ((fmi2Integer *)values)[i] = (fmi2Integer)x;
+        } else {
+            ((fmi2Boolean *)values)[i] = x != 0.0 ? fmi2True : fmi2False;
+        }
+    }
+    return fmi2OK;
+}
+
+static fmi2Status set_typed(fmi2Component c, const char *fn, const fmi2ValueReference vr[],
+                            size_t nvr, ModelType type, const void *values)
+{
+    Instance *inst = (Instance *)c;
+    size_t i;
+
+    if (!admit_typed(inst, fn, MODES_SET, vr, nvr, values, type) ||
+        (has_variables_of_type(type) && !check_settable(inst, fn, vr, nvr))) {
+        return fmi2Error;
+    }
+    for (i = 0; i < nvr; i++) {
+        inst->r[vr[i]] = type == MODEL_INTEGER ? (double)((const fmi2Integer *)values)[i]
+                         : ((const fmi2Boolean *)values)[i] ? 1.0
+                                                            : 0.0;
+    }
+    inst->stale = inst->stale || nvr > 0;
+    return fmi2OK;
+}
+
 /* ------------------------------------ integer, boolean, string: none here */
 
 fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                           fmi2Integer value[])
 {
-    (void)vr;
-    (void)value;
-    return no_variables_of_type((Instance *)c, "fmi2GetInteger", MODES_GET, "Integer", nvr);
+    return get_typed(c, "fmi2GetInteger", vr, nvr, MODEL_INTEGER, value);
 }
 
 fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                           fmi2Boolean value[])
 {
-    (void)vr;
-    (void)value;
-    return no_variables_of_type((Instance *)c, "fmi2GetBoolean", MODES_GET, "Boolean", nvr);
+    return get_typed(c, "fmi2GetBoolean", vr, nvr, MODEL_BOOLEAN, value);
 }
 
 fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
@@ -601,17 +700,13 @@ fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
 fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                           const fmi2Integer value[])
 {
-    (void)vr;
-    (void)value;
-    return no_variables_of_type((Instance *)c, "fmi2SetInteger", MODES_SET, "Integer", nvr);
+    return set_typed(c, "fmi2SetInteger", vr, nvr, MODEL_INTEGER, value);
 }
 
 fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                           const fmi2Boolean value[])
 {
-    (void)vr;
-    (void)value;
-    return no_variables_of_type((Instance *)c, "fmi2SetBoolean", MODES_SET, "Boolean", nvr);
+    return set_typed(c, "fmi2SetBoolean", vr, nvr, MODEL_BOOLEAN, value);
 }
 
 fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,

@@ -66,6 +66,7 @@ typedef struct {
     fmi2Real *r;      /* all real variables, indexed by value reference */
     fmi2Real *work;   /* N_WORK arrays of n_states reals for fmi2DoStep */
     int stale;        /* inputs/states/parameters changed since the last model_compute */
+    void *data;       /* model_info.data_size bytes of the model's own (zeroed), or NULL */
 } Instance;
 
 /* Logging (fmi2_common.c). */

@@ -13,6 +13,11 @@
  * whose members are the variables by name in value-reference order.
  * The glue never interprets values; the model never sees FMI modes,
  * callbacks, memory management or the Co-Simulation integrator.
+ *
+ * The same glue (fmi2_common.c) runs the controller FMU
+ * (controller_fmu/src/fmi2_controller.c, a Co-Simulation-only model with
+ * Integer and Boolean parameters, kept as doubles in r[] too): the fields at
+ * the end of ModelInfo are zero / NULL for the plant.
  */
 #ifndef MODEL_API_H
 #define MODEL_API_H
@@ -33,6 +38,9 @@ typedef enum {
     VARIABILITY_CONTINUOUS
 } ModelVariability;
 
+/* FMI type of a variable; every value is kept as a double in r[]. */
+typedef enum { MODEL_REAL, MODEL_INTEGER, MODEL_BOOLEAN } ModelType;
+
 typedef struct {
     const char *name; /* FMI name, used in log messages */
     ModelCausality causality;
@@ -51,6 +59,12 @@ typedef struct {
     size_t n_event_indicators;
     int co_simulation;                  /* nonzero: modelDescription.xml declares <CoSimulation> */
     unsigned int max_step_vr;           /* Co-Simulation: Real parameter bounding the RK4 step */
+    const ModelType *types;             /* type of each variable; NULL: all Real */
+    int co_simulation_only;             /* nonzero: no Model Exchange instances */
+    size_t data_size;                   /* bytes of per-instance model data (Instance.data) */
+    /* NULL, or called by fmi2ExitInitializationMode with the Instance (fmi2_instance.h):
+     * returns NULL, or why the parameters cannot run the model. */
+    const char *(*exit_initialization)(void *instance);
 } ModelInfo;
 
 /* The one description of the model linked into the FMU. */
