@@ -12,9 +12,10 @@ every ``simulate`` computes the same window here from the loop's closed forms
   of :func:`fmu_ctrl.stability.stable_gains` the closed form has no scan range
   (1e-9 to 1e12) and no bisection tolerance.
 - Sampled loop: the ZOH-discretised plant and the forward-Euler integral as the
-  master runs them (:func:`fmu_ctrl.stability.sampled_closed_loop`), written out
-  as one 3 x 3 matrix per gain whose eigenvalues numpy computes for the whole
-  gain grid at once; the edges are bisected by the same
+  master runs them (:func:`fmu_ctrl.stability.sampled_closed_loop`), with or
+  without the one-sample computation delay, written out as one 3 x 3 (4 x 4
+  with the delay) matrix per gain whose eigenvalues numpy computes for the
+  whole gain grid at once; the edges are bisected by the same
   :func:`fmu_ctrl.stability.stable_gains` as the review's.
 """
 
@@ -46,25 +47,42 @@ def continuous_window(inertia_range: tuple[float, float], gains: PIDGains) -> Ga
 
 
 def sampled_loop_matrices(
-    inertia: float, gains: PIDGains, period: float, k: np.ndarray
+    inertia: float, gains: PIDGains, period: float, k: np.ndarray, delay: bool = False
 ) -> np.ndarray:
-    """Return the sampled closed loop's state matrices for the gains `k`, shape (len(k), 3, 3).
+    """Return the sampled closed loop's state matrices for the gains `k`.
 
     States (q, q', z).  The plant ``m q'' = u`` under a zero-order hold of
     period h moves ``q += h q' + h**2 / (2 m) u`` and ``q' += h / m u``; the
-    controller holds ``u = K (a0 z - a1 q - q')`` (``q_d = 0``) and steps
-    ``z += h e = -h q``.
+    controller computes ``K (a0 z - a1 q - q')`` (``q_d = 0``) and steps
+    ``z += h e = -h q``.  Without the delay that is the u held over the
+    period; with the one-sample computation delay it is held from the next
+    sample on, a fourth state (the command held now).
+
+    Returns
+    -------
+    ndarray
+        Shape (len(k), 3, 3), or (len(k), 4, 4) with the delay.
     """
     k = np.asarray(k, dtype=float)
     b_q, b_v = period**2 / (2.0 * inertia), period / inertia  # ZOH input columns
-    matrices = np.zeros((k.size, 3, 3))
-    matrices[:, 0] = np.stack([1.0 - k * gains.a1 * b_q, period - k * b_q, k * gains.a0 * b_q], -1)
-    matrices[:, 1] = np.stack([-k * gains.a1 * b_v, 1.0 - k * b_v, k * gains.a0 * b_v], -1)
-    matrices[:, 2] = [-period, 0.0, 1.0]
+    command = np.stack([-k * gains.a1, -k, k * gains.a0], -1)  # of (q, q', z)
+    size = 4 if delay else 3
+    matrices = np.zeros((k.size, size, size))
+    matrices[:, 0, :3] = [1.0, period, 0.0]
+    matrices[:, 1, :3] = [0.0, 1.0, 0.0]
+    matrices[:, 2, :3] = [-period, 0.0, 1.0]
+    if delay:  # the plant takes the held command; the new one is the fourth state
+        matrices[:, 0, 3], matrices[:, 1, 3] = b_q, b_v
+        matrices[:, 3, :3] = command
+    else:
+        matrices[:, 0, :3] += b_q * command
+        matrices[:, 1, :3] += b_v * command
     return matrices
 
 
-def sampled_stable_gains(inertia: float, gains: PIDGains, period: float) -> StableGains:
+def sampled_stable_gains(
+    inertia: float, gains: PIDGains, period: float, delay: bool = False
+) -> StableGains:
     """Return the gains K for which the sampled loop of inertia m has spectral radius < 1.
 
     The numpy twin of :func:`fmu_ctrl.stability.sampled_stable_gains`: the
@@ -72,16 +90,19 @@ def sampled_stable_gains(inertia: float, gains: PIDGains, period: float) -> Stab
     """
 
     def stable(k: np.ndarray) -> np.ndarray:
-        radius = np.abs(np.linalg.eigvals(sampled_loop_matrices(inertia, gains, period, k)))
-        return radius.max(axis=1) < 1.0
+        loops = sampled_loop_matrices(inertia, gains, period, k, delay)
+        return np.abs(np.linalg.eigvals(loops)).max(axis=1) < 1.0
 
     return stable_gains(lambda k: bool(stable(np.array([k]))[0]), stable)
 
 
 def sampled_window(
-    inertia_range: tuple[float, float], gains: PIDGains, period: float
+    inertia_range: tuple[float, float], gains: PIDGains, period: float, delay: bool = False
 ) -> GainWindow:
-    """Return the sampled loop's window over (m-, m+): K_min at m+, K_max(h) at m- (period h)."""
+    """Return the sampled loop's window over (m-, m+): K_min at m+, K_max(h) at m- (period h).
+
+    `delay`: the loop has the one-sample computation delay (``simulation.one_sample_delay``).
+    """
     m_low, m_high = inertia_range
-    heavy = sampled_stable_gains(m_high, gains, period)
-    return window_over(heavy, sampled_stable_gains(m_low, gains, period))
+    heavy = sampled_stable_gains(m_high, gains, period, delay)
+    return window_over(heavy, sampled_stable_gains(m_low, gains, period, delay))

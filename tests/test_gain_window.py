@@ -40,16 +40,17 @@ def test_continuous_window_is_python_controls(gains, inertia):
 
 
 @pytest.mark.parametrize(
-    ("gains", "inertia", "period", "empty"),
+    ("gains", "inertia", "period", "delay", "empty"),
     [
-        (linked_gains(0.5, 0.1), PAPER_INERTIA, 1e-3, False),
-        (linked_gains(0.5, 0.1), PAPER_INERTIA, 0.1, False),
-        (linked_gains(0.5, 0.1), PAPER_INERTIA, 0.5, True),  # K_max(h) at m- below K_min
-        (PIDGains(k_p=-1.0, k_i=1.0, k_d=1.0), (1.0, 2.0), 1e-3, True),  # nothing stable
+        (linked_gains(0.5, 0.1), PAPER_INERTIA, 1e-3, False, False),
+        (linked_gains(0.5, 0.1), PAPER_INERTIA, 1e-3, True, False),  # one-sample delay
+        (linked_gains(0.5, 0.1), PAPER_INERTIA, 0.1, False, False),
+        (linked_gains(0.5, 0.1), PAPER_INERTIA, 0.5, False, True),  # K_max(h) at m- < K_min
+        (PIDGains(k_p=-1.0, k_i=1.0, k_d=1.0), (1.0, 2.0), 1e-3, False, True),  # none stable
     ],
-    ids=["1ms", "100ms", "500ms-empty", "negative-kp"],
+    ids=["1ms", "1ms-delay", "100ms", "500ms-empty", "negative-kp"],
 )
-def test_sampled_window_is_python_controls(gains, inertia, period, empty):
-    ours = sampled_window(inertia, gains, period)
-    same_window(ours, gain_window(inertia, gains, period))
+def test_sampled_window_is_python_controls(gains, inertia, period, delay, empty):
+    ours = sampled_window(inertia, gains, period, delay)
+    same_window(ours, gain_window(inertia, gains, period, delay))
     assert ours.empty is empty
