@@ -1,17 +1,34 @@
 """Throughput of ``fmu-ctrl sweep``: runs per second with 1 and 2 local workers and a
 Dask LocalCluster (2 worker processes), the parallel efficiency, and the sweep
-machinery's overhead per run against a plain simulate of the same scenarios.
+machinery's overhead per run against the runs' own wall time in a plain simulate.
 
-Sweep (a) (``scenarios/sweeps/a_kappa_period.json``), with a shorter stop time
-so a round takes minutes (``--stop-time``, default 2 s). Rounds alternate the
-order of the variants, so a machine slowing down for a while does not favour
-one. Prints figures; asserts nothing.
+The runs are sweep (a) (``scenarios/sweeps/a_kappa_period.json``) as the file
+gives them (20 s sampled runs), every ``--stride``-th run (default 5: 15 of
+the 72, every controller, period and sign of kappa among them), so a round
+takes minutes rather than an hour. Rounds alternate the order of the
+variants, so a machine slowing down for a while does not favour one; each
+figure is the best round. Prints figures; asserts nothing.
 
-    python benchmarks/sweep.py [--stop-time 2] [--rounds 2] [--runs 48]
+Overhead, as ``docs/sweeps.md`` defines it: with one local worker,
+
+    overhead = (W / n - w) / w
+
+where W is the wall time of the whole ``run_sweep`` + outputs (worker start,
+every run, journal, ``runs.csv``, ``sweep.json``, figures), n the number of
+runs and w the mean of the runs' own wall time as ``fmu-ctrl simulate``
+reports it (``timing.wall_time_s``: the simulation loop), the runs simulated
+one after the other in this process. One worker, so that W x workers / n is
+the cost of a run on one core and the figure does not depend on how busy
+the second core is. The per-run part alone (a run's wall inside its worker,
+from the task's scenario document to its row, against w) is printed too.
+
+    python benchmarks/sweep.py [--stride 5] [--rounds 2] [--stop-time 20]
 """
 
 import argparse
 import json
+import os
+import statistics
 import tempfile
 import time
 from dataclasses import replace
@@ -27,39 +44,40 @@ ROOT = Path(__file__).resolve().parent.parent
 SWEEP_A = ROOT / "scenarios" / "sweeps" / "a_kappa_period.json"
 
 
-def short_sweep(folder: Path, stop_time: float, runs: int):
-    """Sweep (a) with a shorter stop time, its first `runs` runs."""
+def benchmark_sweep(folder: Path, stop_time: float | None, stride: int):
+    """Sweep (a), every `stride`-th run, with its stop time or `stop_time` [s]."""
     document = json.loads(SWEEP_A.read_text())
     document["base"] = str(SWEEP_A.parent / document["base"])
-    document["set"]["simulation"]["stop_time"] = stop_time
-    path = folder / "a_short.json"
+    if stop_time is not None:
+        document["set"]["simulation"]["stop_time"] = stop_time
+    path = folder / "a_benchmark.json"
     path.write_text(json.dumps(document))
     sweep = load_sweep(path)
-    return replace(sweep, runs=sweep.runs[:runs])
+    return replace(sweep, runs=sweep.runs[::stride])
 
 
-def timed_sweep(sweep, folder: Path, executor) -> float:
-    """Return the wall time of one whole sweep, outputs included."""
+def timed_sweep(sweep, folder: Path, executor) -> tuple[float, float]:
+    """Return the wall time of one whole sweep (outputs included) and its mean run wall."""
     started = time.perf_counter()
     records, progress = run_sweep(sweep, folder, executor, quiet=True)
     write_sweep_outputs(records, sweep, progress, folder, {"kind": "benchmark"})
-    return time.perf_counter() - started
+    return time.perf_counter() - started, statistics.mean(progress.run_wall_times)
 
 
-def plain_wall(sweep) -> float:
-    """Return the summed wall time the runs take in a plain simulate (as it reports it)."""
-    total = 0.0
+def plain_walls(sweep) -> list[float]:
+    """Return each run's own wall time in a plain simulate (as it reports it)."""
+    walls = []
     for run in sweep.runs:
         scenario = scenario_from_document(run.document, Path("run.json"), "run")
-        total += simulate(scenario).wall_time
-    return total
+        walls.append(simulate(scenario).wall_time)
+    return walls
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--stop-time", type=float, default=2.0)
+    parser.add_argument("--stride", type=int, default=5, help="every k-th run of sweep (a)")
     parser.add_argument("--rounds", type=int, default=2)
-    parser.add_argument("--runs", type=int, default=48)
+    parser.add_argument("--stop-time", type=float, default=None, help="default: the file's")
     args = parser.parse_args()
     from distributed import LocalCluster
 
@@ -70,7 +88,7 @@ def main() -> None:
         ) as cluster,
     ):
         folder = Path(tmp)
-        sweep = short_sweep(folder, args.stop_time, args.runs)
+        sweep = benchmark_sweep(folder, args.stop_time, args.stride)
         n = len(sweep.runs)
         dask = DaskExecutor(cluster.scheduler_address)
         variants = {
@@ -79,25 +97,39 @@ def main() -> None:
             "Dask LocalCluster (2 processes)": lambda: dask,
         }
         walls: dict[str, list[float]] = {name: [] for name in variants}
-        plain: list[float] = []
+        run_walls: dict[str, list[float]] = {name: [] for name in variants}
+        plain: list[list[float]] = []
         for r in range(args.rounds):
             order = list(variants) if r % 2 == 0 else list(reversed(variants))
-            plain.append(plain_wall(sweep))
+            plain.append(plain_walls(sweep))
             for name in order:
-                walls[name].append(timed_sweep(sweep, folder / f"{r}-{len(walls[name])}-{name[:1]}",
-                                               variants[name]()))  # fmt: skip
+                out = folder / f"{r}-{name[:1]}"
+                wall, run_wall = timed_sweep(sweep, out, variants[name]())
+                walls[name].append(wall)
+                run_walls[name].append(run_wall)
         dask.close()
-    print(f"sweep (a), {n} runs, stop time {args.stop_time:g} s, {args.rounds} rounds (best)")
+    report(sweep, n, walls, run_walls, plain, args)
+
+
+def report(sweep, n, walls, run_walls, plain, args) -> None:
+    """Print the figures (best round of each)."""
+    stop = sweep.runs[0].document["simulation"]["stop_time"]
+    print(f"sweep (a), every {args.stride}th run: {n} runs of stop time {stop:g} s, "
+          f"{args.rounds} rounds (best), load average {os.getloadavg()[0]:.1f}")  # fmt: skip
     best = {name: min(v) for name, v in walls.items()}
     for name, wall in best.items():
         print(f"  {name:34s} {wall:8.2f} s   {n / wall:7.3f} runs/s")
     one = best["1 worker"]
     for name in ("2 workers", "Dask LocalCluster (2 processes)"):
         print(f"  parallel efficiency {name:27s} {one / best[name] / 2:6.1%}  (speed-up / 2)")
-    plain_best = min(plain)
-    print(f"  plain simulate, the same runs one after the other: {plain_best:.2f} s")
-    print(f"  sweep machinery overhead per run (1 worker): {one / plain_best - 1:+.1%} "
-          f"({(one - plain_best) / n * 1000:.0f} ms per run)")  # fmt: skip
+    plain_total = min(sum(w) for w in plain)
+    w = plain_total / n
+    print(f"  plain simulate, the runs' own wall time: {plain_total:.2f} s in all, {w:.3f} s mean")
+    print(f"  overhead per run, 1 worker, whole sweep: {(one / n - w) / w:+.1%} "
+          f"({(one / n - w) * 1000:.0f} ms per run)")  # fmt: skip
+    inside = min(run_walls["1 worker"])
+    print(f"  of it in the run itself (document to row, in its worker): {(inside - w) / w:+.1%} "
+          f"({(inside - w) * 1000:.0f} ms per run)")  # fmt: skip
 
 
 if __name__ == "__main__":

@@ -5,10 +5,14 @@ Both executors take :class:`~fmu_ctrl.sweep_worker.RunTask` objects and yield
 order (``runs.csv`` is sorted afterwards).  A run that fails in any way is
 one failed outcome; the sweep goes on.
 
-Local: a :class:`concurrent.futures.ProcessPoolExecutor` of spawned
-processes.  If a worker process dies (a crash in an FMU run in-process), the
-pool is broken: its runs in flight are run again, each isolated in a child
-process of its own, so the one at fault fails alone.
+Local: a :class:`concurrent.futures.ProcessPoolExecutor` of long-lived
+worker processes, each running many runs.  Where the platform has it they are
+forked from a ``forkserver`` that imported what a run needs once, so a
+worker (and one started again after a crash) costs a fork, not an interpreter
+importing numpy, scipy, fmpy and python-control (seconds on a loaded
+machine); elsewhere they are spawned.  If a worker process dies (a crash in
+an FMU run in-process), the pool is broken: its runs in flight are run again,
+each isolated in a child process of its own, so the one at fault fails alone.
 
 Dask: a ``distributed.Client`` on the scheduler's address; an FMU file is
 scattered to every worker once (its path may not exist there).
@@ -31,8 +35,28 @@ def failed_outcome(task: RunTask, message: str) -> RunOutcome:
     return RunOutcome(task.run_id, {"status": "failed", "end_time": 0.0, "message": message}, 0.0)
 
 
+#: What a run imports, preloaded by the forkserver so each worker inherits it.
+WORKER_PRELOAD = [
+    "fmu_ctrl.sweep_worker", "fmu_ctrl.master", "fmu_ctrl.metrics", "fmu_ctrl.isolation",
+    "fmu_ctrl.plant", "fmu_ctrl.deployment_setup", "scipy.integrate", "control",
+]  # fmt: skip
+
+
+def worker_context() -> multiprocessing.context.BaseContext:
+    """Return the start method of the local workers: a preloaded forkserver, else spawn.
+
+    Both start each worker from a fresh single-threaded process, never from
+    the client (whose threads and libraries a plain fork would copy).
+    """
+    if "forkserver" not in multiprocessing.get_all_start_methods():
+        return multiprocessing.get_context("spawn")
+    context = multiprocessing.get_context("forkserver")
+    context.set_forkserver_preload(WORKER_PRELOAD)  # read when the server first starts
+    return context
+
+
 class LocalExecutor:
-    """Runs on `workers` local processes (spawned: no inherited threads or libraries)."""
+    """Runs on `workers` long-lived local processes (from a fresh process, never forked from us)."""
 
     def __init__(self, workers: int) -> None:
         self.workers = workers
@@ -42,8 +66,7 @@ class LocalExecutor:
         """Yield each task's outcome as it finishes."""
         pending = list(reversed(tasks))
         while pending:
-            context = multiprocessing.get_context("spawn")
-            self._pool = ProcessPoolExecutor(self.workers, mp_context=context)
+            self._pool = ProcessPoolExecutor(self.workers, mp_context=worker_context())
             in_flight: dict[Future, RunTask] = {}
             broken = False
             with self._pool, self._stopped_on_interrupt():

@@ -106,11 +106,35 @@ def simulate_task(task: RunTask, fmu_bytes: bytes | None) -> tuple[Any, Any]:
     if not isolate:
         from fmu_ctrl.master import simulate
 
-        return simulate(scenario), scenario
+        fmu = resolved_fmu(scenario.plant, task.fmu_sha256)
+        return simulate(scenario, fmu=fmu), scenario
     from fmu_ctrl.isolation import simulate_isolated
 
     allow_child_processes()
     return simulate_isolated(scenario, stall_timeout=task.stall_timeout), scenario
+
+
+#: This worker process's plant FMUs, found, checked and parsed once (see :func:`resolved_fmu`).
+_RESOLVED: dict[tuple[Any, ...], Any] = {}
+
+
+def resolved_fmu(plant: Any, sha256: str | None) -> Any:
+    """Return the run's plant FMU resolved as ``simulate`` would, once per worker process.
+
+    A sweep runs one plant many times: finding it (for the built-in arm, the
+    hash check of its build), checking its archive and parsing its
+    ``modelDescription.xml`` give the same answer every run, and were most of
+    a short run's cost outside its loop.  The key holds what the answer
+    depends on: the FMU named, its content hash (an edited FMU file is a new
+    key) and the archive limits it was checked against.  Each run still
+    extracts, loads and instantiates the FMU afresh.
+    """
+    from fmu_ctrl.preflight import resolve_fmu
+
+    key = (plant.fmu, sha256, plant.archive_limits)
+    if key not in _RESOLVED:
+        _RESOLVED[key] = resolve_fmu(plant)
+    return _RESOLVED[key]
 
 
 def allow_child_processes() -> None:

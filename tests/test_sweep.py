@@ -234,3 +234,18 @@ def test_a_duplicate_key_in_a_sweep_file_is_refused(tmp_path, capsys):
     path.write_text('{"base": "x.json", "base": "y.json", "axes": []}')
     assert sweep(path, tmp_path / "out") == 2
     assert capsys.readouterr().err.strip().endswith("dup.json: base: duplicate key")
+
+
+def test_a_worker_resolves_each_plant_once_and_an_edited_fmu_anew(tmp_path, plant_fmu_path):
+    from dataclasses import replace
+
+    from fmu_ctrl.scenario import load_scenario
+    from fmu_ctrl.sweep_worker import resolved_fmu
+
+    plant = load_scenario(PAPER).plant
+    assert resolved_fmu(plant, None) is resolved_fmu(plant, None)
+    first = shutil.copy(plant_fmu_path, tmp_path / "arm.fmu")
+    as_file = replace(plant, fmu=str(first))
+    found = resolved_fmu(as_file, "a" * 64)
+    assert found.path == Path(first) and resolved_fmu(as_file, "a" * 64) is found
+    assert resolved_fmu(as_file, "b" * 64) is not found  # another content hash: resolved again
