@@ -6,8 +6,8 @@ The runs are sweep (a) (``scenarios/sweeps/a_kappa_period.json``) as the file
 gives them (20 s sampled runs), every ``--stride``-th run (default 5: 15 of
 the 72, every controller, period and sign of kappa among them), so a round
 takes minutes rather than an hour. Rounds alternate the order of the
-variants, so a machine slowing down for a while does not favour one; each
-figure is the best round. Prints figures; asserts nothing.
+variants, so a machine slowing down for a while does not favour one.
+Prints figures; asserts nothing.
 
 Overhead, as ``docs/sweeps.md`` defines it: with one local worker,
 
@@ -17,9 +17,12 @@ where W is the wall time of the whole ``run_sweep`` + outputs (worker start,
 every run, journal, ``runs.csv``, ``sweep.json``, figures), n the number of
 runs and w the mean of the runs' own wall time as ``fmu-ctrl simulate``
 reports it (``timing.wall_time_s``: the simulation loop), the runs simulated
-one after the other in this process. One worker, so that W x workers / n is
-the cost of a run on one core and the figure does not depend on how busy
-the second core is. The per-run part alone (a run's wall inside its worker,
+one after the other in this process, next to W in the same round (the plain
+runs are a variant in the alternation), so a round's ratio compares like
+loads. One worker, so that W x workers / n is the cost of a run on one
+core and the figure does not depend on how busy the second core is. Each
+round prints its own overhead (the throughput figures are the best round).
+The per-run part alone (a run's wall inside its worker,
 from the task's scenario document to its row, against w) is printed too.
 
     python benchmarks/sweep.py [--stride 5] [--rounds 2] [--stop-time 20]
@@ -40,6 +43,8 @@ from fmu_ctrl.sweep_exec import DaskExecutor, LocalExecutor
 from fmu_ctrl.sweep_file import load_sweep
 from fmu_ctrl.sweep_run import run_sweep, write_sweep_outputs
 
+PLAIN = "plain simulate (the runs' own wall)"
+ONE, DASK = "1 worker", "Dask LocalCluster (2 processes)"
 ROOT = Path(__file__).resolve().parent.parent
 SWEEP_A = ROOT / "scenarios" / "sweeps" / "a_kappa_period.json"
 
@@ -92,44 +97,46 @@ def main() -> None:
         n = len(sweep.runs)
         dask = DaskExecutor(cluster.scheduler_address)
         variants = {
-            "1 worker": lambda: LocalExecutor(1),
+            ONE: lambda: LocalExecutor(1),
             "2 workers": lambda: LocalExecutor(2),
-            "Dask LocalCluster (2 processes)": lambda: dask,
+            DASK: lambda: dask,
         }
-        walls: dict[str, list[float]] = {name: [] for name in variants}
-        run_walls: dict[str, list[float]] = {name: [] for name in variants}
-        plain: list[list[float]] = []
+        walls: dict[str, list[float]] = {name: [] for name in (PLAIN, *variants)}
+        run_walls: list[float] = []
         for r in range(args.rounds):
-            order = list(variants) if r % 2 == 0 else list(reversed(variants))
-            plain.append(plain_walls(sweep))
-            for name in order:
-                out = folder / f"{r}-{name[:1]}"
-                wall, run_wall = timed_sweep(sweep, out, variants[name]())
+            order = [PLAIN, *variants]
+            for name in order if r % 2 == 0 else reversed(order):
+                if name == PLAIN:
+                    walls[PLAIN].append(sum(plain_walls(sweep)))
+                    continue
+                wall, run_wall = timed_sweep(sweep, folder / f"{r}-{name[:1]}", variants[name]())
                 walls[name].append(wall)
-                run_walls[name].append(run_wall)
+                if name == ONE:
+                    run_walls.append(run_wall)
         dask.close()
-    report(sweep, n, walls, run_walls, plain, args)
+    report(sweep, n, walls, run_walls, args)
 
 
-def report(sweep, n, walls, run_walls, plain, args) -> None:
-    """Print the figures (best round of each)."""
+def report(sweep, n, walls, run_walls, args) -> None:
+    """Print the figures: throughput from the best round, overheads per round (same round)."""
     stop = sweep.runs[0].document["simulation"]["stop_time"]
     print(f"sweep (a), every {args.stride}th run: {n} runs of stop time {stop:g} s, "
-          f"{args.rounds} rounds (best), load average {os.getloadavg()[0]:.1f}")  # fmt: skip
+          f"{args.rounds} rounds, load average {os.getloadavg()[0]:.1f} at the end")  # fmt: skip
     best = {name: min(v) for name, v in walls.items()}
     for name, wall in best.items():
-        print(f"  {name:34s} {wall:8.2f} s   {n / wall:7.3f} runs/s")
-    one = best["1 worker"]
-    for name in ("2 workers", "Dask LocalCluster (2 processes)"):
+        print(f"  {name:40s} {wall:8.2f} s   {n / wall:7.3f} runs/s   rounds: "
+              + ", ".join(f"{w:.1f}" for w in walls[name]))  # fmt: skip
+    one = best[ONE]
+    for name in ("2 workers", DASK):
         print(f"  parallel efficiency {name:27s} {one / best[name] / 2:6.1%}  (speed-up / 2)")
-    plain_total = min(sum(w) for w in plain)
-    w = plain_total / n
-    print(f"  plain simulate, the runs' own wall time: {plain_total:.2f} s in all, {w:.3f} s mean")
-    print(f"  overhead per run, 1 worker, whole sweep: {(one / n - w) / w:+.1%} "
-          f"({(one / n - w) * 1000:.0f} ms per run)")  # fmt: skip
-    inside = min(run_walls["1 worker"])
-    print(f"  of it in the run itself (document to row, in its worker): {(inside - w) / w:+.1%} "
-          f"({(inside - w) * 1000:.0f} ms per run)")  # fmt: skip
+    for r, (sweep_wall, plain_total, inside) in enumerate(
+        zip(walls[ONE], walls[PLAIN], run_walls, strict=True)
+    ):
+        w = plain_total / n
+        overhead = sweep_wall / n - w
+        print(f"  round {r}: overhead per run, 1 worker, whole sweep {overhead / w:+.1%} "
+              f"({overhead * 1000:+.0f} ms of {w:.2f} s); in the run itself "
+              f"(document to row) {(inside - w) / w:+.1%}")  # fmt: skip
 
 
 if __name__ == "__main__":

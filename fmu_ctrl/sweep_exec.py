@@ -38,7 +38,8 @@ def failed_outcome(task: RunTask, message: str) -> RunOutcome:
 #: What a run imports, preloaded by the forkserver so each worker inherits it.
 WORKER_PRELOAD = [
     "fmu_ctrl.sweep_worker", "fmu_ctrl.master", "fmu_ctrl.metrics", "fmu_ctrl.isolation",
-    "fmu_ctrl.plant", "fmu_ctrl.deployment_setup", "scipy.integrate", "control",
+    "fmu_ctrl.plant", "fmu_ctrl.deployment_setup", "fmpy.model_description", "lxml.etree",
+    "scipy.integrate", "control",
 ]  # fmt: skip
 
 
