@@ -108,11 +108,14 @@ def main() -> None:
             for name in order if r % 2 == 0 else reversed(order):
                 if name == PLAIN:
                     walls[PLAIN].append(sum(plain_walls(sweep)))
-                    continue
-                wall, run_wall = timed_sweep(sweep, folder / f"{r}-{name[:1]}", variants[name]())
-                walls[name].append(wall)
-                if name == ONE:
-                    run_walls.append(run_wall)
+                else:
+                    out = folder / f"{r}-{name[:1]}"
+                    wall, run_wall = timed_sweep(sweep, out, variants[name]())
+                    walls[name].append(wall)
+                    run_walls += [run_wall] if name == ONE else []
+                # As it goes: a round cut short on a loaded machine still says something.
+                print(f"round {r}: {name}: {walls[name][-1]:.1f} s, load "
+                      f"{os.getloadavg()[0]:.1f}", flush=True)  # fmt: skip
         dask.close()
     report(sweep, n, walls, run_walls, args)
 
