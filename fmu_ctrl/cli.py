@@ -348,10 +348,12 @@ def run_simulate(args: argparse.Namespace) -> int:
 
     with RunSignals() as signals:
         scenario = load_checked_scenario(args.scenario, args)
-        run = run_function(args, scenario)
-        with OutputDirectory(args.out or scenario.output.directory) as directory:
-            result = run_watched(run, scenario, signals, args.quiet)
-            status = write_and_report(result, scenario, directory, signals, args.quiet)
+        # An isolated run's child starts here, while the output folder is checked; it
+        # touches the FMU only once run() gives it the go.
+        with run_function(args, scenario) as run:
+            with OutputDirectory(args.out or scenario.output.directory) as directory:
+                result = run_watched(run, scenario, signals, args.quiet)
+                status = write_and_report(result, scenario, directory, signals, args.quiet)
     return EXIT_INTERRUPTED if signals.interrupted else status
 
 
@@ -406,14 +408,16 @@ def write_and_report(
     return RunStatus(result.status).exit_code
 
 
+@contextmanager
 def run_function(
     args: argparse.Namespace, scenario: "Scenario"
-) -> "Callable[..., SimulationResult]":
-    """Return ``run(scenario, progress, on_row)``: in this process or in a watched child.
+) -> Iterator["Callable[..., SimulationResult]"]:
+    """Yield ``run(scenario, progress, on_row)``: in this process or in a watched child.
 
     An FMU file is foreign native code, so by default it runs isolated; the
     built-in plant is this project's own tested C and runs in-process (no
-    start-up cost, and a debugger sees it).
+    start-up cost, and a debugger sees it).  The isolated child is started on
+    entering and killed on leaving (:class:`fmu_ctrl.isolation.IsolatedChild`).
     """
     isolate = args.isolate
     if isolate is None:
@@ -432,18 +436,20 @@ def run_function(
             with heartbeat(scenario.simulation.limits.max_wall_time), exit_guard():
                 return simulate(scenario, progress, on_row)
 
-        return in_process
-    from fmu_ctrl.isolation import DEFAULT_STALL_TIMEOUT, simulate_isolated
+        yield in_process
+        return
+    from fmu_ctrl.isolation import DEFAULT_STALL_TIMEOUT, IsolatedChild
 
     timeout = args.timeout if args.timeout is not None else DEFAULT_STALL_TIMEOUT
+    with IsolatedChild(scenario, timeout) as child:
 
-    def isolated(
-        scenario: "Scenario", progress: "Callable", _on_row: "Callable"
-    ) -> "SimulationResult":
-        # The parent keeps every streamed row itself: nothing to collect here.
-        return simulate_isolated(scenario, progress, stall_timeout=timeout)
+        def isolated(
+            _scenario: "Scenario", progress: "Callable", _on_row: "Callable"
+        ) -> "SimulationResult":
+            # The parent keeps every streamed row itself: nothing to collect here.
+            return child.run(progress)
 
-    return isolated
+        yield isolated
 
 
 class progress_bar:  # noqa: N801 - used like a function in a with-statement

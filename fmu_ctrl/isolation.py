@@ -10,15 +10,29 @@ kills it), the parent still holds every row sampled so far and returns them as
 a ``failed`` result naming the signal or the watchdog and the last simulated
 time.
 
-The child is started with the ``spawn`` method: a fresh interpreter that
-inherits no threads (the progress bar has one; ``fork`` with threads can
-deadlock) and no loaded libraries.  It ignores SIGINT, so a Ctrl-C in the
-terminal, which reaches the whole process group, is handled by the parent
-alone: the parent kills the child and returns the rows as ``interrupted``.
+How the child is started (:func:`start_method`): on Linux, from a process with
+no thread but the main one and no FMU binary mapped, it is **forked**: it
+shares the parent's imported numpy, scipy and fmpy (and the master, imported
+just before), so isolation costs a fork instead of a fresh interpreter's
+imports (seconds on a loaded machine).  Such a parent has nothing a fork could
+break: no other thread can hold a lock the child would inherit locked, and no
+FMU code has run in it (every FMU binary sits under ``binaries/<platform>/``
+in its extraction folder; ``/proc/self/maps`` shows none).  numpy's and scipy's
+OpenBLAS thread pools stop themselves across a fork (``pthread_atfork``).
+Anywhere else (a Dask worker's threads, a process that ran an FMU in-process
+before, macOS, Windows) it is **spawned**: a fresh interpreter that inherits no
+threads and no loaded libraries.  Either way the child ignores SIGINT, so a
+Ctrl-C in the terminal, which reaches the whole process group, is handled by
+the parent alone: the parent kills the child and returns the rows as
+``interrupted``.
+
+:class:`IsolatedChild` starts the child before the run and lets it wait for a
+go on a second pipe, so ``fmu-ctrl simulate`` can start it before the output
+directory is checked without the FMU being touched before that check.
 
 What the watchdog counts as progress is the child's count of FMU calls
 (:mod:`fmu_ctrl.heartbeat`, in shared memory), besides its messages; the
-child's start-up (a fresh interpreter importing numpy and scipy, slow on a
+child's start-up (a spawned interpreter importing numpy and scipy, slow on a
 loaded machine) is not counted against ``stall_timeout`` but against
 :data:`STARTUP_TIMEOUT`.  The parent never blocks on the pipe: it reads what
 is there, without waiting, and refuses a message announced larger than
@@ -36,6 +50,7 @@ import multiprocessing
 import multiprocessing.connection
 import os
 import pickle
+import re
 import select
 import shutil
 import signal
@@ -132,58 +147,160 @@ def simulate_isolated(
     SimulationError
         For any other error the child reported before it started running.
     """
-    # Fail fast, exit status 2, before spawning anything; the child gets the FMU as resolved.
-    fmu = resolve_fmu(scenario.plant)
-    context = multiprocessing.get_context("spawn")
-    receiver, sender = context.Pipe(duplex=False)
-    workdir = tempfile.mkdtemp(prefix="fmu-ctrl-isolated-")
-    calls = context.RawValue("Q", 0)  # FMU calls made by the child: the watchdog's progress
-    child = context.Process(
-        target=child_main,
-        args=(scenario, fmu, sender, workdir, calls, os.getpid()),
-        name="fmu-ctrl-fmu",
-        daemon=True,
-    )
-    stream = _Stream()
-    started = time.perf_counter()
-    register_temp_dir(workdir)
+    with IsolatedChild(scenario, stall_timeout) as child:
+        return child.run(progress)
+
+
+#: Where an FMU binary lives once extracted (FMI 2.0, 2.1.7: binaries/<platform>/<id>.so).
+FMU_BINARY = re.compile(r"/binaries/[^/\s]+/[^/\s]+\.(so|dylib|dll)\b")
+
+
+def start_method() -> str:
+    """Return ``"fork"`` where forking this process for the FMU child is safe, else ``"spawn"``.
+
+    Safe means: Linux (macOS system libraries are not fork-safe), no Python
+    thread but the main one (a thread could hold a lock the child would
+    inherit locked), and no FMU binary mapped into this process (its code,
+    threads or state must never reach the child: the FMU runs only there).
+    """
+    if not sys.platform.startswith("linux") or threading.active_count() != 1:
+        return "spawn"
     try:
-        child.start()
-        register_process_group(child.pid)  # a third Ctrl-C kills it too
-        sender.close()  # the child holds the only writing end: EOF when it dies
-        hard_limit = scenario.simulation.limits.max_wall_time + stall_timeout
-        status, message = watch(
-            child, receiver, stream, progress, stall_timeout, hard_limit, calls=calls
+        with open("/proc/self/maps", encoding="utf-8", errors="replace") as maps:
+            mapped = maps.read()
+    except OSError:  # no procfs: cannot tell, so do not fork
+        return "spawn"
+    return "spawn" if FMU_BINARY.search(mapped) else "fork"
+
+
+class IsolatedChild:
+    """A child process that runs one scenario under the watchdog, started ahead of the run.
+
+    Used as a context manager: entering starts the child (forked or spawned,
+    :func:`start_method`), which loads nothing and waits; :meth:`run` gives it
+    the go and watches it; leaving kills and reaps it (also when :meth:`run`
+    was never called, e.g. an unusable output directory: then no FMU code ran).
+
+    Parameters
+    ----------
+    scenario : Scenario
+    stall_timeout : float
+        As for :func:`simulate_isolated`.
+    method : {"fork", "spawn"}, optional
+        How to start the child; :func:`start_method` by default.
+
+    Raises
+    ------
+    FmuError
+        For an unusable FMU, checked here before anything is started.
+    """
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        stall_timeout: float = DEFAULT_STALL_TIMEOUT,
+        method: str | None = None,
+    ) -> None:
+        self.scenario = scenario
+        self.stall_timeout = stall_timeout
+        # Fail fast, exit status 2, before starting anything; the child gets the FMU as resolved.
+        self.fmu = resolve_fmu(scenario.plant)
+        self.method = method or start_method()
+        self.child: Any = None
+        self.stream = _Stream()
+
+    def __enter__(self) -> "IsolatedChild":
+        if self.method == "fork":
+            # Imported once, here, so the forked child finds them loaded (its start-up is a fork).
+            import fmu_ctrl.heartbeat  # noqa: F401
+            import fmu_ctrl.master  # noqa: F401
+        context = multiprocessing.get_context(self.method)
+        self.receiver, sender = context.Pipe(duplex=False)
+        go, self.go = context.Pipe(duplex=False)
+        self.workdir = tempfile.mkdtemp(prefix="fmu-ctrl-isolated-")
+        self.calls = context.RawValue("Q", 0)  # FMU calls made by the child: the progress
+        self.child = context.Process(
+            target=child_main,
+            args=(self.scenario, self.fmu, sender, go, self.workdir, self.calls, os.getpid()),
+            name="fmu-ctrl-fmu",
+            daemon=True,
         )
-    except KeyboardInterrupt:
-        status, message = RunStatus.INTERRUPTED, INTERRUPTED_MESSAGE
-    finally:
-        with masked():  # a further signal must not stop the clean-up half-way
+        register_temp_dir(self.workdir)
+        try:
+            self.child.start()
+            register_process_group(self.child.pid)  # a third Ctrl-C kills it too
+        except BaseException:
+            self.close()
+            raise
+        finally:
+            sender.close()  # the child holds the only writing end: EOF when it dies
+            go.close()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def run(self, progress: Progress | None = None) -> SimulationResult:
+        """Let the child run the scenario; return its result or the rows it streamed.
+
+        Parameters
+        ----------
+        progress : callable, optional
+            Called with the child's simulated time.
+
+        Returns
+        -------
+        SimulationResult
+        """
+        stream, started = self.stream, time.perf_counter()
+        try:
+            try:
+                self.go.send("go")  # a few bytes into an empty pipe: never blocks
+            except OSError:  # the child is gone already: watch() says how
+                pass
+            hard_limit = self.scenario.simulation.limits.max_wall_time + self.stall_timeout
+            status, message = watch(
+                self.child, self.receiver, stream, progress, self.stall_timeout, hard_limit,
+                calls=self.calls,
+            )  # fmt: skip
+        except KeyboardInterrupt:
+            status, message = RunStatus.INTERRUPTED, INTERRUPTED_MESSAGE
+        finally:
             # A child that delivered its result is exiting by itself: give it a moment.
-            stop_child(child, grace=2.0 if stream.result or stream.error else 0.0)
-            receiver.close()
+            self.close(grace=2.0 if stream.result or stream.error else 0.0)
+        if stream.result is not None and status == RunStatus.OK:
+            return stream.result
+        if stream.error is not None and status == RunStatus.OK:
+            raise stream.error
+        if status == RunStatus.INTERRUPTED:
+            message = f"{message} (stopped at t = {stream.time:.6g} s)"
+        wall = time.perf_counter() - started
+        return result_from_rows(self.scenario, stream.rows, status, message, wall, self.fmu)
+
+    def close(self, grace: float = 0.0) -> None:
+        """Kill and reap the child, remove its folder (once; later calls do nothing)."""
+        if self.child is None:
+            return
+        child, self.child = self.child, None
+        with masked():  # a further signal must not stop the clean-up half-way
+            stop_child(child, grace)
+            self.receiver.close()
+            self.go.close()
             # A killed child cannot remove its extracted FMU: its temp folder is this one.
-            shutil.rmtree(workdir, ignore_errors=True)
-            forget_temp_dir(workdir)
-    if stream.result is not None and status == RunStatus.OK:
-        return stream.result
-    if stream.error is not None and status == RunStatus.OK:
-        raise stream.error
-    if status == RunStatus.INTERRUPTED:
-        message = f"{message} (stopped at t = {stream.time:.6g} s)"
-    wall = time.perf_counter() - started
-    return result_from_rows(scenario, stream.rows, status, message, wall, fmu)
+            shutil.rmtree(self.workdir, ignore_errors=True)
+            forget_temp_dir(self.workdir)
 
 
 def child_main(
     scenario: Scenario,
     fmu: ResolvedFmu,
     sender: multiprocessing.connection.Connection,
+    go: multiprocessing.connection.Connection,
     workdir: str,
     calls: Any,
     parent: int,
 ) -> None:
-    """Body of the child process: simulate, streaming rows and time to the parent.
+    """Body of the child process: wait for the go, simulate, stream rows and time to the parent.
 
     Parameters
     ----------
@@ -192,6 +309,8 @@ def child_main(
         The plant FMU as the parent resolved it.
     sender : Connection
         Writing end of the pipe to the parent.
+    go : Connection
+        Reading end of the parent's go; end of file (the parent gave up) runs nothing.
     workdir : str
         Folder for the child's temporary files (the parent removes it).
     calls : multiprocessing RawValue
@@ -200,14 +319,21 @@ def child_main(
         Pid of the parent, to die with it.
     """
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # interrupts are the parent's to handle
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)  # a forked child inherits the parent's handler
     os.setpgid(0, 0)  # a group of its own: killed as a whole, daemons an FMU forks included
     die_with_parent(parent)
+    fresh_fault_handler()
     tempfile.tempdir = workdir
     from fmu_ctrl.heartbeat import heartbeat
     from fmu_ctrl.master import simulate
 
     # Only now does the stall clock start: imports are start-up, FMU calls are progress.
     sender.send(("started",))
+    try:
+        go.recv()
+    except EOFError:  # the parent gave up before the run (e.g. an unusable output folder)
+        return
+    go.close()
 
     last = [-math.inf]
 
@@ -240,6 +366,30 @@ def child_main(
         # The parent holds every row already: the result travels without them.
         sender.send(("result", replace(result, data=result.data[:0])))
     sender.close()
+    flush_c_streams()
+
+
+def fresh_fault_handler() -> None:
+    """Leave the fault handler as a fresh interpreter would have it (a fork inherits it).
+
+    A fatal signal in the FMU is reported by the parent on one line; Python's
+    dump of the child's threads appears only where the user asked for it
+    (``PYTHONFAULTHANDLER``, ``-X faulthandler``), as with a spawned child.
+    """
+    import faulthandler
+
+    if not (os.environ.get("PYTHONFAULTHANDLER") or "faulthandler" in sys._xoptions):
+        faulthandler.disable()
+
+
+def flush_c_streams() -> None:
+    """Flush the C library's stdio buffers (what an FMU printed): a forked child ends in _exit."""
+    sys.stdout.flush()
+    sys.stderr.flush()
+    try:
+        ctypes.CDLL(None).fflush(None)
+    except (OSError, AttributeError):  # no such symbol here (Windows): spawned children exit
+        pass
 
 
 def one_line(text: str) -> str:

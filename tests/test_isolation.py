@@ -1,15 +1,20 @@
-"""The isolation watchdog and the trip of a scenario through the pipe, without an FMU."""
+"""The isolation watchdog, the trip of a scenario through the pipe, how the child is started."""
 
 import multiprocessing
 import os
 import pickle
 import struct
+import subprocess
+import sys
 import threading
 import time
+from pathlib import Path
 
-from conftest import PAPER
+import pytest
+from conftest import PAPER, cli_env, run_cli
+from test_fault_fmus import fault_scenario
 
-from fmu_ctrl.isolation import _Stream, watch
+from fmu_ctrl.isolation import IsolatedChild, _Stream, watch
 from fmu_ctrl.scenario import load_scenario
 
 
@@ -114,3 +119,57 @@ def test_a_scenario_survives_the_pipe():
     assert dict(copy.plant.parameters) == dict(scenario.plant.parameters)
     assert copy.content_hash == scenario.content_hash
     assert (copy.reference.amplitude == scenario.reference.amplitude).all()
+
+
+CLEAN_PROCESS_PROBE = """
+import ctypes, sys, threading
+from fmu_ctrl.isolation import start_method
+seen = [start_method()]
+stop = threading.Event()
+thread = threading.Thread(target=stop.wait)
+thread.start()
+seen.append(start_method())
+stop.set()
+thread.join()
+seen.append(start_method())
+ctypes.CDLL(sys.argv[1])  # an FMU binary mapped into this process
+seen.append(start_method())
+print(" ".join(seen))
+"""
+
+
+def test_the_child_is_forked_only_from_a_process_without_threads_or_fmu_code(two_link_arm):
+    library = next((two_link_arm.folder / "binaries").glob("*/*.so"))
+    probe = subprocess.run(
+        [sys.executable, "-c", CLEAN_PROCESS_PROBE, str(library)],
+        capture_output=True, text=True, check=True, env=cli_env(),
+    )  # fmt: skip
+    assert probe.stdout.split() == ["fork", "spawn", "fork", "spawn"]
+
+
+@pytest.mark.parametrize("method", ["fork", "spawn"])
+def test_a_segfault_keeps_the_rows_whichever_way_the_child_starts(tmp_path, fault_fmu, method):
+    scenario = load_scenario(fault_scenario(tmp_path, fault_fmu("segfault")))
+    with IsolatedChild(scenario, method=method) as child:
+        workdir = Path(child.workdir)
+        result = child.run()
+    assert result.status == "failed"
+    assert result.message.startswith("FMU process killed by signal SIGSEGV at t = 0.9")
+    times = result.data["time"]
+    assert len(times) > 1 and 0.95 <= times[-1] < 1.0  # every row up to the last good sample
+    assert not workdir.exists()
+
+
+def test_a_child_never_given_the_go_is_removed_and_runs_nothing(tmp_path, fault_fmu):
+    """An unusable output folder, found after the child started: status 2, nothing left."""
+    scratch = tmp_path / "scratch"
+    scratch.mkdir()
+    taken = tmp_path / "taken"
+    taken.write_text("a file, not a folder")
+    scenario = fault_scenario(tmp_path, fault_fmu("none"))
+    proc = run_cli(
+        "simulate", scenario, "--quiet", "--isolate", "--out", taken, env={"TMPDIR": str(scratch)}
+    )  # fmt: skip
+    assert proc.returncode == 2
+    assert proc.stderr.endswith("cannot write results there: exists and is not a directory\n")
+    assert list(scratch.iterdir()) == []  # the child's folder went with it, nothing extracted
