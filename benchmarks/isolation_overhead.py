@@ -1,57 +1,100 @@
-"""Cost of FMU isolation: the same sampled run in a watched child and in-process.
+"""Cost of FMU isolation as a user waits for it: whole ``fmu-ctrl simulate`` processes.
 
-Run from the repository root: ``python benchmarks/isolation_overhead.py [--rounds N]
-[--stop-time S]``.  Prints figures, asserts nothing.
+Run from the repository root::
 
-The paper's controller in sampled mode (0.2 ms, co-simulation, the built-in
-plant, as a vendor FMU would run), once through ``simulate_isolated`` (child
-start-up, rows through the pipe, watchdog) and once through ``simulate``
-(``--no-isolate``), in alternating rounds; the ratio is of the minima of the
-whole calls' wall times.
+    python benchmarks/isolation_overhead.py [--rounds N] [--stop-time S] [--plant vendor|builtin]
+
+Prints figures, asserts nothing.  The scenario is ``scenarios/vendor_arm.json``
+(sampled, co-simulation at 0.2 ms) on a plant FMU *file*, as a vendor's would
+be: ``vendor`` is the tests' pythonfmu arm (built here with pythonfmu),
+``builtin`` the built-in two-link arm written out with ``fmu-ctrl build-plant``
+(a cheap FMU, so the isolation's own cost is the largest share).  Figures off.
+
+Each round runs the same command once ``--isolate`` and once ``--no-isolate``,
+alternating, each a fresh process (``sys.executable -m fmu_ctrl``, so
+``PYTHONPATH=OTHER_TREE`` measures another checkout).  For each it prints the
+whole process's wall time (what a user waits for, start-up and writing
+included) and the run's own wall time (``summary.json`` ``timing``: in an
+isolated run the child's loop, its start-up excluded), as minima over the
+rounds, and the ratios isolated / in-process of both.
 """
 
 import argparse
-import dataclasses
+import json
 import os
+import subprocess
+import sys
+import tempfile
 import time
 from pathlib import Path
 
-from fmu_ctrl.isolation import simulate_isolated
-from fmu_ctrl.master import simulate
-from fmu_ctrl.scenario import load_scenario
+ROOT = Path(__file__).resolve().parent.parent
+VENDOR_SCENARIO = ROOT / "scenarios" / "vendor_arm.json"
+VENDOR_SOURCE = ROOT / "tests" / "vendor" / "vendor_arm.py"
 
-PAPER = Path(__file__).resolve().parent.parent / "scenarios" / "paper.json"
+
+def plant_block(plant: str, folder: Path) -> dict:
+    """Return the scenario's plant block for an FMU file built into `folder`."""
+    doc = json.loads(VENDOR_SCENARIO.read_text())
+    if plant == "vendor":
+        build = [sys.executable, "-m", "pythonfmu", "build", "-f", str(VENDOR_SOURCE)]
+        subprocess.run([*build, "-d", str(folder)], check=True, capture_output=True)
+        return {**doc["plant"], "fmu": str(folder / "vendor_arm.fmu")}
+    fmu = folder / "TwoLinkArm.fmu"
+    subprocess.run([sys.executable, "-m", "fmu_ctrl", "build-plant", "-o", str(fmu)], check=True)
+    return {"fmu": str(fmu), "interface": "co_simulation"}  # its default mapping
+
+
+def write_scenario(plant: str, folder: Path) -> Path:
+    """Write the benchmark's scenario (figures off) into `folder`; return its path."""
+    doc = json.loads(VENDOR_SCENARIO.read_text())
+    doc["plant"] = plant_block(plant, folder)
+    doc["output"] = {"directory": str(folder / "out"), "figures": False}
+    path = folder / "scenario.json"
+    path.write_text(json.dumps(doc))
+    return path
+
+
+def timed_run(scenario: Path, stop_time: float, flag: str) -> tuple[float, float, str]:
+    """Run one whole ``fmu-ctrl simulate``; return its wall time, the run's, and the status."""
+    command = [sys.executable, "-m", "fmu_ctrl", "simulate", str(scenario), "--quiet"]
+    start = time.perf_counter()
+    subprocess.run([*command, "--stop-time", str(stop_time), flag], check=False)
+    whole = time.perf_counter() - start
+    summary = json.loads((scenario.parent / "out" / "summary.json").read_text())
+    return whole, summary["timing"]["wall_time_s"], summary["status"]
 
 
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--rounds", type=int, default=5)
-    parser.add_argument("--stop-time", type=float, default=4.0)
+    parser.add_argument("--stop-time", type=float, default=2.0)
+    parser.add_argument("--plant", choices=["vendor", "builtin"], default="vendor")
     args = parser.parse_args(argv)
-    paper = load_scenario(PAPER)
-    simulation = dataclasses.replace(
-        paper.simulation, mode="sampled", period=2e-4, stop_time=args.stop_time
-    )
-    plant = dataclasses.replace(paper.plant, interface="co_simulation")
-    scenario = dataclasses.replace(paper, simulation=simulation, plant=plant)
-    simulate(scenario)  # build and cache the FMU before timing
-    times: dict[str, list[float]] = {"isolated": [], "in-process": []}
-    statuses: set[str] = set()
-    for _ in range(args.rounds):
-        for label, run in (("isolated", simulate_isolated), ("in-process", simulate)):
-            start = time.perf_counter()
-            result = run(scenario)
-            times[label].append(time.perf_counter() - start)
-            statuses.add(f"{label} {result.status}")
+    with tempfile.TemporaryDirectory(prefix="isolation-bench-") as folder:
+        scenario = write_scenario(args.plant, Path(folder))
+        timed_run(scenario, args.stop_time, "--no-isolate")  # warm the file cache
+        times: dict[str, list[tuple[float, float]]] = {"--isolate": [], "--no-isolate": []}
+        statuses = set()
+        for _ in range(args.rounds):
+            for flag, measured in times.items():
+                whole, loop, status = timed_run(scenario, args.stop_time, flag)
+                measured.append((whole, loop))
+                statuses.add(status)
     load = os.getloadavg()[0]
     ended = ", ".join(sorted(statuses))
-    print(f"sampled CS 0.2 ms, {args.stop_time:g} s, {len(result.data)} rows; "
-          f"{args.rounds} alternating rounds; load {load:.1f}; {ended}")  # fmt: skip
-    for label, values in times.items():
-        shown = ", ".join(f"{v:.2f}" for v in values)
-        print(f"  {label:10s} min {min(values):6.3f} s  (all {shown})")
-    ratio = min(times["isolated"]) / min(times["in-process"])
-    print(f"  ratio isolated / in-process (minima): {ratio:.2f}")
+    print(f"{args.plant} plant FMU file, sampled CS 0.2 ms, {args.stop_time:g} s, figures off; "
+          f"{args.rounds} alternating rounds; load {load:.1f}; status {ended}")  # fmt: skip
+    for flag, measured in times.items():
+        wholes = ", ".join(f"{w:.2f}" for w, _ in measured)
+        best_whole = min(w for w, _ in measured)
+        best_loop = min(loop for _, loop in measured)
+        print(f"  {flag:12s} whole process min {best_whole:6.2f} s (all {wholes}); "
+              f"run (summary timing) min {best_loop:6.2f} s")  # fmt: skip
+    for index, what in enumerate(("whole process", "run (summary timing)")):
+        isolated = min(m[index] for m in times["--isolate"])
+        in_process = min(m[index] for m in times["--no-isolate"])
+        print(f"  ratio isolated / --no-isolate, {what} (minima): {isolated / in_process:.2f}")
 
 
 if __name__ == "__main__":
