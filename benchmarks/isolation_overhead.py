@@ -16,12 +16,14 @@ alternating, each a fresh process (``sys.executable -m fmu_ctrl``, so
 whole process's wall time (what a user waits for, start-up and writing
 included) and the run's own wall time (``summary.json`` ``timing``: in an
 isolated run the child's loop, its start-up excluded), as minima over the
-rounds, and the ratios isolated / in-process of both.
+rounds, and the ratios isolated / in-process of both (of the minima, and the
+median of each round's own ratio: the two runs of a round share the load).
 """
 
 import argparse
 import json
 import os
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -92,9 +94,11 @@ def main(argv: list[str] | None = None) -> None:
         print(f"  {flag:12s} whole process min {best_whole:6.2f} s (all {wholes}); "
               f"run (summary timing) min {best_loop:6.2f} s")  # fmt: skip
     for index, what in enumerate(("whole process", "run (summary timing)")):
-        isolated = min(m[index] for m in times["--isolate"])
-        in_process = min(m[index] for m in times["--no-isolate"])
-        print(f"  ratio isolated / --no-isolate, {what} (minima): {isolated / in_process:.2f}")
+        isolated = [m[index] for m in times["--isolate"]]
+        in_process = [m[index] for m in times["--no-isolate"]]
+        paired = statistics.median(i / n for i, n in zip(isolated, in_process, strict=True))
+        print(f"  ratio isolated / --no-isolate, {what}: {min(isolated) / min(in_process):.2f} "
+              f"of the minima, {paired:.2f} median of the rounds' own")  # fmt: skip
 
 
 if __name__ == "__main__":
