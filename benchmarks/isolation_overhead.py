@@ -14,15 +14,17 @@ Each round runs the same command once ``--isolate`` and once ``--no-isolate``,
 alternating, each a fresh process (``sys.executable -m fmu_ctrl``, so
 ``PYTHONPATH=OTHER_TREE`` measures another checkout).  For each it prints the
 whole process's wall time (what a user waits for, start-up and writing
-included) and the run's own wall time (``summary.json`` ``timing``: in an
-isolated run the child's loop, its start-up excluded), as minima over the
-rounds, and the ratios isolated / in-process of both (of the minima, and the
+included), the run's own wall time (``summary.json`` ``timing``: in an
+isolated run the child's loop, its start-up excluded) and the CPU time of the
+process and its children (the least sensitive to the load), as minima over the
+rounds, and the ratios isolated / in-process of each (of the minima, and the
 median of each round's own ratio: the two runs of a round share the load).
 """
 
 import argparse
 import json
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -57,14 +59,20 @@ def write_scenario(plant: str, folder: Path) -> Path:
     return path
 
 
-def timed_run(scenario: Path, stop_time: float, flag: str) -> tuple[float, float, str]:
-    """Run one whole ``fmu-ctrl simulate``; return its wall time, the run's, and the status."""
+def children_cpu() -> float:
+    """Return the CPU seconds of every finished child process so far (their children too)."""
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
+def timed_run(scenario: Path, stop_time: float, flag: str) -> tuple[float, float, float, str]:
+    """Run one whole ``fmu-ctrl simulate``; return its wall time, the run's, its CPU, status."""
     command = [sys.executable, "-m", "fmu_ctrl", "simulate", str(scenario), "--quiet"]
-    start = time.perf_counter()
+    cpu, start = children_cpu(), time.perf_counter()
     subprocess.run([*command, "--stop-time", str(stop_time), flag], check=False)
-    whole = time.perf_counter() - start
+    whole, cpu = time.perf_counter() - start, children_cpu() - cpu
     summary = json.loads((scenario.parent / "out" / "summary.json").read_text())
-    return whole, summary["timing"]["wall_time_s"], summary["status"]
+    return whole, summary["timing"]["wall_time_s"], cpu, summary["status"]
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -76,24 +84,23 @@ def main(argv: list[str] | None = None) -> None:
     with tempfile.TemporaryDirectory(prefix="isolation-bench-") as folder:
         scenario = write_scenario(args.plant, Path(folder))
         timed_run(scenario, args.stop_time, "--no-isolate")  # warm the file cache
-        times: dict[str, list[tuple[float, float]]] = {"--isolate": [], "--no-isolate": []}
+        times: dict[str, list[tuple[float, float, float]]] = {"--isolate": [], "--no-isolate": []}
         statuses = set()
         for _ in range(args.rounds):
             for flag, measured in times.items():
-                whole, loop, status = timed_run(scenario, args.stop_time, flag)
-                measured.append((whole, loop))
+                whole, loop, cpu, status = timed_run(scenario, args.stop_time, flag)
+                measured.append((whole, loop, cpu))
                 statuses.add(status)
     load = os.getloadavg()[0]
     ended = ", ".join(sorted(statuses))
     print(f"{args.plant} plant FMU file, sampled CS 0.2 ms, {args.stop_time:g} s, figures off; "
           f"{args.rounds} alternating rounds; load {load:.1f}; status {ended}")  # fmt: skip
     for flag, measured in times.items():
-        wholes = ", ".join(f"{w:.2f}" for w, _ in measured)
-        best_whole = min(w for w, _ in measured)
-        best_loop = min(loop for _, loop in measured)
-        print(f"  {flag:12s} whole process min {best_whole:6.2f} s (all {wholes}); "
-              f"run (summary timing) min {best_loop:6.2f} s")  # fmt: skip
-    for index, what in enumerate(("whole process", "run (summary timing)")):
+        wholes = ", ".join(f"{m[0]:.2f}" for m in measured)
+        best = [min(m[index] for m in measured) for index in range(3)]
+        print(f"  {flag:12s} whole process min {best[0]:6.2f} s (all {wholes}); "
+              f"run (summary timing) min {best[1]:6.2f} s; CPU min {best[2]:6.2f} s")  # fmt: skip
+    for index, what in enumerate(("whole process", "run (summary timing)", "CPU, all processes")):
         isolated = [m[index] for m in times["--isolate"]]
         in_process = [m[index] for m in times["--no-isolate"]]
         paired = statistics.median(i / n for i, n in zip(isolated, in_process, strict=True))
