@@ -3,6 +3,7 @@
 Run from the repository root::
 
     python benchmarks/isolation_overhead.py [--rounds N] [--stop-time S] [--plant vendor|builtin]
+    python benchmarks/isolation_overhead.py --startup [--rounds N]
 
 Prints figures, asserts nothing.  The scenario is ``scenarios/vendor_arm.json``
 (sampled, co-simulation at 0.2 ms) on a plant FMU *file*, as a vendor's would
@@ -19,6 +20,8 @@ isolated run the child's loop, its start-up excluded) and the CPU time of the
 process and its children (the least sensitive to the load), as minima over the
 rounds, and the ratios isolated / in-process of each (of the minima, and the
 median of each round's own ratio: the two runs of a round share the load).
+``--startup`` times only the child's start-up (start to its first message),
+forked and spawned (``fmu_ctrl.isolation.IsolatedChild``), in alternating rounds.
 """
 
 import argparse
@@ -75,14 +78,45 @@ def timed_run(scenario: Path, stop_time: float, flag: str) -> tuple[float, float
     return whole, summary["timing"]["wall_time_s"], cpu, summary["status"]
 
 
+def startup_seconds(scenario: Path, method: str) -> float:
+    """Return the seconds from starting an isolated child to its first message."""
+    from fmu_ctrl.isolation import IsolatedChild
+    from fmu_ctrl.scenario import load_scenario
+
+    loaded = load_scenario(scenario)
+    start = time.perf_counter()
+    with IsolatedChild(loaded, method=method) as child:
+        child.receiver.recv()  # ("started",): imports done, waiting for the go
+        return time.perf_counter() - start
+
+
+def print_startup(scenario: Path, rounds: int) -> None:
+    """Print the child's start-up, forked and spawned, in alternating rounds."""
+    seconds: dict[str, list[float]] = {"fork": [], "spawn": []}
+    for _ in range(rounds):
+        for method, measured in seconds.items():
+            measured.append(startup_seconds(scenario, method))
+    for method, measured in seconds.items():
+        shown = ", ".join(f"{v:.3f}" for v in measured)
+        print(f"  child start-up, {method:5s}: min {min(measured):.3f} s (all {shown})")
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--rounds", type=int, default=5)
     parser.add_argument("--stop-time", type=float, default=2.0)
     parser.add_argument("--plant", choices=["vendor", "builtin"], default="vendor")
+    parser.add_argument(
+        "--startup", action="store_true",
+        help="only time the child's start-up (start to first message), forked and spawned",
+    )  # fmt: skip
     args = parser.parse_args(argv)
     with tempfile.TemporaryDirectory(prefix="isolation-bench-") as folder:
         scenario = write_scenario(args.plant, Path(folder))
+        if args.startup:
+            print(f"load {os.getloadavg()[0]:.1f}")
+            print_startup(scenario, args.rounds)
+            return
         timed_run(scenario, args.stop_time, "--no-isolate")  # warm the file cache
         times: dict[str, list[tuple[float, float, float]]] = {"--isolate": [], "--no-isolate": []}
         statuses = set()
