@@ -151,7 +151,7 @@ def simulate_isolated(
         return child.run(progress)
 
 
-#: Where an FMU binary lives once extracted (FMI 2.0, 2.1.7: binaries/<platform>/<id>.so).
+#: Where an FMU binary lives once extracted (the FMI 2.0 archive layout: binaries/<platform>/).
 FMU_BINARY = re.compile(r"/binaries/[^/\s]+/[^/\s]+\.(so|dylib|dll)\b")
 
 
