@@ -89,6 +89,11 @@ def build_parser() -> argparse.ArgumentParser:
         help="with a sampled period: seconds of the scenario run sampled to check K(t) "
         "against the window (default 20, or the stop time if shorter)",
     )  # fmt: skip
+    check.add_argument(
+        "--one-sample-delay", action="store_true",
+        help="review the sampled loop with a one-sample computation delay (as the scenario's "
+        "simulation.one_sample_delay)",
+    )  # fmt: skip
     check.add_argument("--report", type=Path, help="write a Markdown review (PNGs beside it)")
     check.add_argument(
         "--sweep", type=Path, metavar="RUNS_CSV",
@@ -277,9 +282,10 @@ def run_check_gains(args: argparse.Namespace) -> int:
         request = design_request(
             args.scenario, gamma=n["--gamma"], k_delta=n["--k-delta"],
             unlinked=unlinked if unlinked[0] is not None else None,
-            inertia=inertia, period=n["--period"],
+            inertia=inertia, period=n["--period"], delay=args.one_sample_delay,
         )  # fmt: skip
-        review = review_gains(request.gains, request.inertia_range, request.period, trace)
+        review = review_gains(request.gains, request.inertia_range, request.period, trace,
+                              request.delay)  # fmt: skip
     except InputError:
         raise
     except (ArithmeticError, ValueError) as exc:  # overflow; LinAlgError on inf or nan
@@ -333,7 +339,8 @@ def sampled_window(
         duration = DEFAULT_CHECK_DURATION
     elif not (math.isfinite(duration) and duration > 0.0):
         raise InputError(f"--check-duration must be a finite number > 0, got {duration:g}")
-    return check_sampled_window(scenario, request.period, review.window, gains, duration)
+    return check_sampled_window(scenario, request.period, review.window, gains, duration,
+                                request.delay)  # fmt: skip
 
 
 def run_simulate(args: argparse.Namespace) -> int:
@@ -348,10 +355,12 @@ def run_simulate(args: argparse.Namespace) -> int:
 
     with RunSignals() as signals:
         scenario = load_checked_scenario(args.scenario, args)
-        run = run_function(args, scenario)
-        with OutputDirectory(args.out or scenario.output.directory) as directory:
-            result = run_watched(run, scenario, signals, args.quiet)
-            status = write_and_report(result, scenario, directory, signals, args.quiet)
+        # An isolated run's child starts here, while the output folder is checked; it
+        # touches the FMU only once run() gives it the go.
+        with run_function(args, scenario) as run:
+            with OutputDirectory(args.out or scenario.output.directory) as directory:
+                result = run_watched(run, scenario, signals, args.quiet)
+                status = write_and_report(result, scenario, directory, signals, args.quiet)
     return EXIT_INTERRUPTED if signals.interrupted else status
 
 
@@ -406,14 +415,16 @@ def write_and_report(
     return RunStatus(result.status).exit_code
 
 
+@contextmanager
 def run_function(
     args: argparse.Namespace, scenario: "Scenario"
-) -> "Callable[..., SimulationResult]":
-    """Return ``run(scenario, progress, on_row)``: in this process or in a watched child.
+) -> Iterator["Callable[..., SimulationResult]"]:
+    """Yield ``run(scenario, progress, on_row)``: in this process or in a watched child.
 
     An FMU file is foreign native code, so by default it runs isolated; the
     built-in plant is this project's own tested C and runs in-process (no
-    start-up cost, and a debugger sees it).
+    start-up cost, and a debugger sees it).  The isolated child is started on
+    entering and killed on leaving (:class:`fmu_ctrl.isolation.IsolatedChild`).
     """
     isolate = args.isolate
     if isolate is None:
@@ -432,18 +443,20 @@ def run_function(
             with heartbeat(scenario.simulation.limits.max_wall_time), exit_guard():
                 return simulate(scenario, progress, on_row)
 
-        return in_process
-    from fmu_ctrl.isolation import DEFAULT_STALL_TIMEOUT, simulate_isolated
+        yield in_process
+        return
+    from fmu_ctrl.isolation import DEFAULT_STALL_TIMEOUT, IsolatedChild
 
     timeout = args.timeout if args.timeout is not None else DEFAULT_STALL_TIMEOUT
+    with IsolatedChild(scenario, timeout) as child:
 
-    def isolated(
-        scenario: "Scenario", progress: "Callable", _on_row: "Callable"
-    ) -> "SimulationResult":
-        # The parent keeps every streamed row itself: nothing to collect here.
-        return simulate_isolated(scenario, progress, stall_timeout=timeout)
+        def isolated(
+            _scenario: "Scenario", progress: "Callable", _on_row: "Callable"
+        ) -> "SimulationResult":
+            # The parent keeps every streamed row itself: nothing to collect here.
+            return child.run(progress)
 
-    return isolated
+        yield isolated
 
 
 class progress_bar:  # noqa: N801 - used like a function in a with-statement

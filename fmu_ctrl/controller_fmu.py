@@ -11,13 +11,17 @@ hash of the XML, compiled in and checked by ``fmi2Instantiate``.  The C
 sources (``controller_fmu/src``: the equations, shared with the master's
 compiled path, and the FMI glue) go into ``sources/`` of the FMU.
 
-The number of joints and of RBF nodes are fixed by the scenario (they size
-the variables); everything else is a settable parameter.
+The deployment layer (:mod:`fmu_ctrl.deployment`, in C ``npid_deployment.c``)
+is in every FMU, off unless the scenario has ``controller.deployment``; its
+parameters default to that block's values.  The number of joints and of RBF
+nodes are fixed by the scenario (they size the variables); everything else is
+a settable parameter.
 """
 
 from __future__ import annotations
 
 import hashlib
+import math
 import os
 import subprocess
 import tempfile
@@ -26,9 +30,18 @@ import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
 
-from fmu_ctrl.build import _binary_platform, _compiler, _fmi_headers, _write_zip
-from fmu_ctrl.codegen import _number, _unit_and_type_definitions
-from fmu_ctrl.compiled_controller import CONTROLLER_DIR, EQUATION_SOURCES, NUSSBAUM_NUMBERS
+from fmu_ctrl.build import PLANT_DIR, build_platform, c_compiler, fmi_headers, write_zip
+from fmu_ctrl.codegen import unit_and_type_definitions, xml_number
+from fmu_ctrl.compiled_controller import (
+    ANTI_WINDUP_NUMBERS,
+    CONTROLLER_DIR,
+    DISCRETIZATION_NUMBERS,
+    EQUATION_SOURCES,
+    NUSSBAUM_NUMBERS,
+    deployment_parameters,
+)
+from fmu_ctrl.deployment import Deployment
+from fmu_ctrl.deployment_setup import guard_gain_limit
 from fmu_ctrl.exceptions import BuildError
 from fmu_ctrl.rbf import RBFNetwork
 from fmu_ctrl.scenario import Scenario
@@ -36,8 +49,11 @@ from fmu_ctrl.scenario import Scenario
 #: ``modelIdentifier`` of the controller FMU (its shared library's name).
 MODEL_IDENTIFIER = "NussbaumPID"
 
-#: Hand-written sources of the FMU: the equations and the FMI glue.
+#: Hand-written sources of the FMU: its model code for the FMI glue, and its variable table's API.
 GLUE_SOURCES = ("fmi2_controller.c", "controller_api.h")
+
+#: The FMI 2.0 glue shared with the plant FMUs (in ``plant_fmu/src``, see ``model_api.h``).
+SHARED_GLUE_SOURCES = ("fmi2_common.c", "fmi2_instance.h", "model_api.h")
 
 CFLAGS = ("-std=c99", "-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-ffp-contract=off")
 
@@ -78,6 +94,8 @@ class Variable:
         ``"Real"``, ``"Integer"`` or ``"Boolean"``.
     declared_type : str or None
         A SimpleType of the plant's type definitions (``"Angle"``, ...).
+    maximum : int
+        Integer variables (numbered choices): the largest number; the smallest is 1.
     """
 
     name: str
@@ -86,6 +104,7 @@ class Variable:
     start: float = 0.0
     type: str = "Real"
     declared_type: str | None = None
+    maximum: int = 0
 
     @property
     def variability(self) -> str:
@@ -120,8 +139,9 @@ def variable_groups(scenario: Scenario) -> list[tuple[str, list[Variable]]]:
             for i in joints
         ]  # fmt: skip
 
-    def scalar(name: str, value: float, what: str, kind: str = "Real", declared=None):
-        return [Variable(name, "parameter", what, value, kind, declared)]
+    def scalar(name: str, value: float, what: str, kind: str = "Real", declared=None,
+               maximum: int = 0):  # fmt: skip
+        return [Variable(name, "parameter", what, value, kind, declared, maximum)]
 
     groups = [
         ("VR_Q", per_joint("q", "input", "measured joint position", declared="Angle")),
@@ -137,6 +157,13 @@ def variable_groups(scenario: Scenario) -> list[tuple[str, list[Variable]]]:
                                                                         declared=d)]  # fmt: skip
     terms += [Variable(name, "output", what) for name, what in SCALAR_TERMS]
     groups.append(("VR_Q_D", terms))
+    layer = per_joint("u_cmd", "output", "deployment layer: command before the limits")
+    layer += per_joint("u_at_limit", "output", "deployment layer: 1 where a limit acted")
+    layer += [
+        Variable("guard_active", "output", "deployment layer: 1 when the gain guard acted"),
+        Variable("K_applied", "output", "deployment layer: the gain the plant saw"),
+    ]
+    groups.append(("VR_U_CMD", layer))
     groups += [
         ("VR_GAMMA", scalar("gamma", g.gamma, "linking parameter gamma")),
         ("VR_K_DELTA", scalar("k_delta", g.k_delta, "constant derivative gain k_Delta")),
@@ -147,7 +174,7 @@ def variable_groups(scenario: Scenario) -> list[tuple[str, list[Variable]]]:
         ("VR_INITIAL_ZETA", scalar("initial_zeta", c.initial_zeta, "zeta at the start")),
         ("VR_NUSSBAUM", scalar("nussbaum", NUSSBAUM_NUMBERS[c.nussbaum],
                                "Nussbaum function: 1 zeta2_cos, 2 exp_cos, 3 zeta_cos_sqrt",
-                               "Integer")),
+                               "Integer", maximum=len(NUSSBAUM_NUMBERS))),
         ("VR_WIDTH", scalar("rbf_width", c.rbf_width, "common width of the RBF nodes")),
         ("VR_CENTRE", [Variable(f"rbf_centre[{j}]", "parameter", f"centre of RBF node {j}",
                                 value) for j, value in enumerate(centres, 1)]),
@@ -165,7 +192,57 @@ def variable_groups(scenario: Scenario) -> list[tuple[str, list[Variable]]]:
                                          "take q_d, qd_d from the *_external inputs instead "
                                          "of the built-in cosines", "Boolean")),
     ]  # fmt: skip
-    return groups
+    return groups + deployment_groups(scenario, per_joint, scalar)
+
+
+def deployment_groups(scenario: Scenario, per_joint, scalar) -> list[tuple[str, list[Variable]]]:
+    """Return the deployment layer's parameters (docs/deployment.md), 0 for a bound not given.
+
+    The defaults are the scenario's ``controller.deployment`` block (the layer is
+    off without one); ``k_max`` is K_max(h) of the design review at the
+    scenario's period, which the FMU cannot compute (python-control): with
+    another ``period``, set it too (``fmu-ctrl check-gains`` prints it).
+    """
+    block = scenario.controller.deployment
+    d = block if block is not None else Deployment()
+    sampled = scenario.simulation.mode == "sampled"
+    k_max = guard_gain_limit(scenario) if block is not None and sampled else None
+    c = deployment_parameters(d, math.inf, scenario.joints)
+
+    def optional(value: float | None) -> float:
+        return 0.0 if value is None else float(value)
+
+    return [
+        ("VR_DEPLOYMENT", scalar("deployment", float(block is not None),
+                                 "deployment layer on (docs/deployment.md)", "Boolean")),
+        ("VR_GAIN_GUARD_MARGIN", scalar("gain_guard_margin", optional(d.gain_guard_margin),
+                                        "gain guard: K <= margin k_max (0: none)")),
+        ("VR_K_MAX", scalar("k_max", optional(k_max), "K_max(h) of the sampled loop at the "
+                            "smallest inertia, for the guard (fmu-ctrl check-gains)")),
+        ("VR_GAIN_BOUND", scalar("gain_bound", optional(d.gain_bound),
+                                 "absolute bound on K (0: none)")),
+        ("VR_U_MAX", per_joint("u_max", "parameter", "command limit |u| (0: none)", c["u_max"])),
+        ("VR_RATE_MAX", per_joint("rate_max", "parameter", "command rate limit per second "
+                                  "(0: none)", c["rate_max"])),
+        ("VR_ANTI_WINDUP", scalar("anti_windup", c["anti_windup"],
+                                  "anti-windup: 1 none, 2 conditional, 3 freeze", "Integer",
+                                  maximum=len(ANTI_WINDUP_NUMBERS))),
+        ("VR_DISCRETIZATION", scalar("discretization", c["discretization"],
+                                     "discretisation: 1 euler, 2 exact", "Integer",
+                                     maximum=len(DISCRETIZATION_NUMBERS))),
+        ("VR_ZETA_LEAK", scalar("zeta_leak", c["zeta_leak"], "zeta leak sigma_zeta, 1/s")),
+        ("VR_ZETA_RATE_MAX", scalar("zeta_rate_max", c["zeta_rate_max"],
+                                    "bound on |d zeta/dt|, 1/s (0: none)")),
+        ("VR_ZETA_TORQUE_SCALE", scalar("zeta_torque_scale", c["zeta_torque_scale"],
+                                        "zeta torque scale U (0: none)")),
+        ("VR_ZETA_DEAD_ZONE", scalar("zeta_dead_zone", c["zeta_dead_zone"],
+                                     "zeta dead zone delta on |Psi| (0: none)")),
+        ("VR_FREEZE_RELEASE", scalar("freeze_release", c["freeze_release"],
+                                     "release the freeze when |Psi|^2 > r times its value "
+                                     "at the guard's onset (0: never)")),
+        ("VR_SOFT_START", scalar("soft_start", c["soft_start"], "command ramp time T_s, s "
+                                 "(0: none)", declared="Time")),
+    ]  # fmt: skip
 
 
 def scenario_period(scenario: Scenario) -> float:
@@ -183,7 +260,7 @@ def _start_text(v: Variable) -> str:
         return "true" if v.start else "false"
     if v.type == "Integer":
         return str(int(v.start))
-    return _number(v.start)
+    return xml_number(v.start)
 
 
 def _xml_without_guid(scenario: Scenario, guid: str) -> str:
@@ -220,10 +297,11 @@ def _xml_without_guid(scenario: Scenario, guid: str) -> str:
         },
     )
     files = ET.SubElement(cs, "SourceFiles")
-    for name in sorted(n for n in (*EQUATION_SOURCES, *GLUE_SOURCES) if n.endswith(".c")):
+    names = (*EQUATION_SOURCES, *GLUE_SOURCES, *SHARED_GLUE_SOURCES)
+    for name in sorted(n for n in names if n.endswith(".c")):
         ET.SubElement(files, "File", {"name": name})
     ET.SubElement(files, "File", {"name": "controller_description.c"})
-    _unit_and_type_definitions(root)
+    unit_and_type_definitions(root)
     categories = ET.SubElement(root, "LogCategories")
     ET.SubElement(categories, "Category", {"name": "logStatusError",
                                            "description": "Errors (always logged)"})  # fmt: skip
@@ -231,8 +309,8 @@ def _xml_without_guid(scenario: Scenario, guid: str) -> str:
                                            "description": "Trace of every FMI call"})  # fmt: skip
     period = scenario_period(scenario)
     ET.SubElement(root, "DefaultExperiment", {
-        "startTime": "0", "stopTime": _number(scenario.simulation.stop_time),
-        "stepSize": _number(period)})  # fmt: skip
+        "startTime": "0", "stopTime": xml_number(scenario.simulation.stop_time),
+        "stepSize": xml_number(period)})  # fmt: skip
     model_variables = ET.SubElement(root, "ModelVariables")
     for vr, v in enumerate(all_variables):
         attributes = {"name": v.name, "valueReference": str(vr), "description": v.description,
@@ -244,7 +322,7 @@ def _xml_without_guid(scenario: Scenario, guid: str) -> str:
         if v.declared_type is not None:
             typed = {"declaredType": v.declared_type, **typed}
         if v.type == "Integer":
-            typed |= {"min": "1", "max": str(len(NUSSBAUM_NUMBERS))}
+            typed |= {"min": "1", "max": str(v.maximum)}
         ET.SubElement(element, v.type, typed)
     structure = ET.SubElement(root, "ModelStructure")
     outputs = ET.SubElement(structure, "Outputs")
@@ -269,7 +347,7 @@ def guid_of(xml: str) -> str:
     return ET.fromstring(xml).attrib["guid"]
 
 
-_TYPE_C = {"Real": "TYPE_REAL", "Integer": "TYPE_INTEGER", "Boolean": "TYPE_BOOLEAN"}
+_TYPE_C = {"Real": "MODEL_REAL", "Integer": "MODEL_INTEGER", "Boolean": "MODEL_BOOLEAN"}
 _CAUSALITY_C = {
     "parameter": "CAUSALITY_PARAMETER",
     "input": "CAUSALITY_INPUT",
@@ -299,16 +377,22 @@ def c_header(scenario: Scenario, guid: str) -> str:
 def c_source(scenario: Scenario) -> str:
     """``controller_description.c``: the variable table, in value-reference order."""
     rows = [
-        f'    {{"{v.name}", {_TYPE_C[v.type]}, {_CAUSALITY_C[v.causality]}, {float(v.start)!r}}},'
+        f'    {{"{v.name}", {_CAUSALITY_C[v.causality]}, VARIABILITY_{v.variability.upper()}, '
+        f"{float(v.start)!r}}},"
         for v in variables(scenario)
     ]
+    types = [f"    {_TYPE_C[v.type]}," for v in variables(scenario)]
     return "\n".join([
         "/* controller_description.c - generated by fmu_ctrl/controller_fmu.py: do not edit. */",
         '#include "controller_api.h"',
         '#include "controller_description.h"',
         "",
-        "const ControllerVariable controller_variables[N_VARIABLES] = {",
+        "const ModelRealVariable controller_variables[N_VARIABLES] = {",
         *rows,
+        "};",
+        "",
+        "const ModelType controller_types[N_VARIABLES] = {",
+        *types,
         "};",
         "",
     ])  # fmt: skip
@@ -325,9 +409,15 @@ def generated_files(scenario: Scenario) -> dict[str, str]:
 
 
 def hand_written_sources() -> list[Path]:
-    """Return the C sources and headers of ``controller_fmu/src`` that go into the FMU."""
+    """Return the hand-written C sources and headers that go into the FMU, sorted by name.
+
+    Those of ``controller_fmu/src`` and the FMI glue shared with the plant FMUs
+    (``plant_fmu/src``): each FMU ships every file it is built from.
+    """
     src = CONTROLLER_DIR / "src"
-    return sorted(src / name for name in (*EQUATION_SOURCES, *GLUE_SOURCES))
+    own = [src / name for name in (*EQUATION_SOURCES, *GLUE_SOURCES)]
+    shared = [PLANT_DIR / "src" / name for name in SHARED_GLUE_SOURCES]
+    return sorted([*own, *shared], key=lambda p: p.name)
 
 
 def export_controller(scenario: Scenario, output: Path) -> Path:
@@ -349,7 +439,7 @@ def export_controller(scenario: Scenario, output: Path) -> Path:
     BuildError
         If there is no C compiler or compilation fails.
     """
-    platform_dir, suffix = _binary_platform()
+    platform_dir, suffix = build_platform()
     output = Path(output)
     output.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="fmu-ctrl-export-") as tmp:
@@ -368,7 +458,7 @@ def export_controller(scenario: Scenario, output: Path) -> Path:
         fd, partial = tempfile.mkstemp(prefix=f".{output.name}.", suffix=".tmp", dir=output.parent)
         os.close(fd)
         try:
-            _write_zip(Path(partial), entries)
+            write_zip(Path(partial), entries)
             os.replace(partial, output)
         finally:
             Path(partial).unlink(missing_ok=True)
@@ -379,8 +469,9 @@ def _compile(generated: Path, library: Path) -> None:
     """Compile the equations, the glue and the generated table into `library`."""
     sources = [str(p) for p in hand_written_sources() if p.suffix == ".c"]
     sources.append(str(generated / "controller_description.c"))
-    includes = ["-I", str(_fmi_headers()), "-I", str(CONTROLLER_DIR / "src"), "-I", str(generated)]
-    command = [*_compiler(), *CFLAGS, "-Wall", "-Wextra", *includes, *sources, "-o", str(library),
+    includes = ["-I", str(fmi_headers()), "-I", str(CONTROLLER_DIR / "src"),
+                "-I", str(PLANT_DIR / "src"), "-I", str(generated)]  # fmt: skip
+    command = [*c_compiler(), *CFLAGS, "-Wall", "-Wextra", *includes, *sources, "-o", str(library),
                "-lm"]  # fmt: skip
     try:
         result = subprocess.run(command, capture_output=True, text=True, check=False)
