@@ -31,6 +31,8 @@ CONTROLLER_DIR: Path = Path(__file__).resolve().parent.parent / "controller_fmu"
 #: The equations (shared with the controller FMU) and the sampler glue.
 EQUATION_SOURCES = ("nussbaum_pid.c", "nussbaum_pid.h")
 SAMPLER_SOURCES = ("npid_sampler.c", "npid_sampler.h")
+#: The continuous-time law of continuous mode (fmu_ctrl/continuous_compiled.py).
+LAW_SOURCES = ("npid_law.c",)
 
 # No FMA contraction: the C products and sums must round as Python's do.
 CFLAGS = ("-std=c99", "-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-ffp-contract=off")
@@ -91,7 +93,7 @@ class NpidSampler(Structure):
 def source_files() -> list[Path]:
     """Return the C files the shared library is built from, sorted by name."""
     src = CONTROLLER_DIR / "src"
-    return sorted(src / name for name in (*EQUATION_SOURCES, *SAMPLER_SOURCES))
+    return sorted(src / name for name in (*EQUATION_SOURCES, *SAMPLER_SOURCES, *LAW_SOURCES))
 
 
 def _source_hash() -> str:
@@ -171,6 +173,30 @@ def doubles(values: list[float] | int) -> ctypes.Array:
     return (c_double * len(values))(*values)
 
 
+def npid_parameters(
+    controller: NussbaumPID, reference: SinusoidReference
+) -> tuple[NpidParameters, dict[str, ctypes.Array]]:
+    """Return the C parameters of a controller and its reference, and the arrays they point at.
+
+    The caller keeps the arrays alive as long as the parameters are in use.
+    """
+    name = next(k for k, f in NUSSBAUM_FUNCTIONS.items() if f is controller.nussbaum)
+    g = controller.gains
+    arrays = {
+        "centres": doubles(controller.rbf.centres.tolist()),
+        "amplitude": doubles(reference.amplitude.tolist()),
+        "omega": doubles(reference.angular_frequency.tolist()),
+        "phase": doubles(reference.phase.tolist()),
+        "offset": doubles(reference.offset.tolist()),
+    }
+    parameters = NpidParameters(
+        controller.joints, controller.rbf.nodes, NUSSBAUM_NUMBERS[name], g.gamma, g.k_delta,
+        g.alpha, g.adaptation_gain, g.sigma, arrays["centres"], controller.rbf.width,
+        arrays["amplitude"], arrays["omega"], arrays["phase"], arrays["offset"],
+    )  # fmt: skip
+    return parameters, arrays
+
+
 class CompiledController:
     """A sampled Nussbaum PID in C: the state lives in C arrays, one call per sample.
 
@@ -205,30 +231,16 @@ class CompiledController:
         max_zeta: float,
         delay: bool = False,
     ) -> None:
-        name = next(k for k, f in NUSSBAUM_FUNCTIONS.items() if f is controller.nussbaum)
         n, nodes = controller.joints, controller.rbf.nodes
-        g = controller.gains
         self.joints = n
         self._library = load_library()
         # The arrays are kept as attributes: the C struct only points at them.
-        self._arrays = {
-            "centres": doubles(controller.rbf.centres.tolist()),
-            "amplitude": doubles(reference.amplitude.tolist()),
-            "omega": doubles(reference.angular_frequency.tolist()),
-            "phase": doubles(reference.phase.tolist()),
-            "offset": doubles(reference.offset.tolist()),
-        }
+        parameters, self._arrays = npid_parameters(controller, reference)
         self.q, self.qd = doubles(n), doubles(n)
         self.u, self.u_held = doubles(n), doubles(n)
         self.xi = doubles(controller.initial_state().tolist())
         self.dxi, self.terms = doubles(len(self.xi)), doubles(9 * n + 5)
         self._scratch = doubles(4 * n + nodes)
-        parameters = NpidParameters(
-            n, nodes, NUSSBAUM_NUMBERS[name], g.gamma, g.k_delta, g.alpha,
-            g.adaptation_gain, g.sigma, self._arrays["centres"], controller.rbf.width,
-            self._arrays["amplitude"], self._arrays["omega"], self._arrays["phase"],
-            self._arrays["offset"],
-        )  # fmt: skip
         self._sampler = NpidSampler(
             parameters, period, max_abs_u, max_zeta, int(delay), 1,
             self.q, self.qd, self.u, self.u_held, self.xi, self.dxi, self.terms, self._scratch,

@@ -46,7 +46,7 @@ STIFF_SOLVERS = frozenset({"LSODA", "BDF", "Radau"})
 
 # Forward-difference step of the FMU columns relative to the state's size: the
 # square root of the machine epsilon balances truncation against rounding.
-_FD_STEP = float(np.sqrt(np.finfo(float).eps))
+FD_STEP = float(np.sqrt(np.finfo(float).eps))
 
 
 class ClosedLoop:
@@ -78,6 +78,9 @@ class ClosedLoop:
         self.nc = controller.state_size
         self.filter = FilteredDerivative(estimator.cutoff_hz) if estimator else None
         self.fmu_name = plant.path.name
+
+    #: Which controller computes the right-hand side (the summary's ``controller_implementation``).
+    implementation = "python"
 
     def initial_state(self) -> np.ndarray:
         """Return y(0): the FMU's initial states, the controller's, the filter's at rest."""
@@ -130,35 +133,17 @@ class ClosedLoop:
         """Return d(dy/dt)/dy: the controller's blocks in closed form, the FMU's by differences.
 
         The FMU is a black box (the built-in plant does not provide directional
-        derivatives), so its columns are forward differences: one evaluation
-        per plant state (outputs and derivatives at the held command) and one
-        per command input; the controller's blocks come from
+        derivatives), so its columns are forward differences
+        (:meth:`plant_sensitivities`); the controller's blocks come from
         :func:`~fmu_ctrl.controller_jacobian.controller_jacobian` and are
         chained through them.  nx + n + 1 FMU evaluations instead of the
         nx + nc right-hand sides the solver would difference otherwise.
         """
         nx, nc, n = self.nx, self.nc, self.n
         x, xi = y[:nx], y[nx : nx + nc]
-        plant = self.plant
-        measured = np.array(plant.evaluate_outputs(t, x)[: 2 * n])
         q_ref, qd_ref = self.reference.evaluate_floats(t)
-        u = self.controller.evaluate(xi.tolist(), measured[:n].tolist(), measured[n:].tolist(),
-                                     q_ref, qd_ref)[0]  # fmt: skip
-        f = np.array(plant.derivatives(u))
-        dh_dx, df_dx = np.empty((2 * n, nx)), np.empty((nx, nx))
-        for j in range(nx):
-            shifted = x.copy()
-            step = _FD_STEP * max(1.0, abs(x[j]))
-            shifted[j] += step
-            dh_dx[:, j] = (np.array(plant.evaluate_outputs(t, shifted)[: 2 * n]) - measured) / step
-            df_dx[:, j] = (np.array(plant.derivatives(u)) - f) / step
-        plant.evaluate_outputs(t, x)
-        df_du = np.empty((nx, n))
-        for k in range(n):
-            nudged = list(u)
-            step = _FD_STEP * max(1.0, abs(u[k]))
-            nudged[k] += step
-            df_du[:, k] = (np.array(plant.derivatives(nudged)) - f) / step
+        measured, u = self.measured_and_command(t, y, q_ref, qd_ref)
+        dh_dx, df_dx, df_du = self.plant_sensitivities(t, x, u)
         c = controller_jacobian(self.controller, xi, measured[:n], measured[n:],
                                 np.array(q_ref), np.array(qd_ref))  # fmt: skip
         dq_dx, dqd_dx = dh_dx[:n], dh_dx[n:]
@@ -168,6 +153,51 @@ class ClosedLoop:
         jac[nx:, :nx] = c.dxi_dq @ dq_dx + c.dxi_dqd @ dqd_dx
         jac[nx:, nx:] = c.dxi_dxi
         return jac
+
+    def measured_and_command(
+        self, t: float, y: np.ndarray, q_ref: list[float], qd_ref: list[float]
+    ) -> tuple[np.ndarray, list[float]]:
+        """Return the measured [q, q_dot] (an array) and the command u at (t, y)."""
+        nx, nc, n = self.nx, self.nc, self.n
+        measured = np.array(self.plant.evaluate_outputs(t, y[:nx])[: 2 * n])
+        u = self.controller.evaluate(y[nx : nx + nc].tolist(), measured[:n].tolist(),
+                                     measured[n:].tolist(), q_ref, qd_ref)[0]  # fmt: skip
+        return measured, u
+
+    def plant_sensitivities(
+        self, t: float, x: np.ndarray, u: list[float]
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Return d[q, q_dot]/dx, df/dx and df/du of the FMU at (t, x, u), by forward differences.
+
+        One evaluation per plant state (outputs and derivatives at the held
+        command) and one per command input (:meth:`plant_point`).
+        """
+        nx, n = self.nx, self.n
+        measured, f = self.plant_point(t, x, u)
+        dh_dx, df_dx = np.empty((2 * n, nx)), np.empty((nx, nx))
+        for j in range(nx):
+            shifted = x.copy()
+            step = FD_STEP * max(1.0, abs(x[j]))
+            shifted[j] += step
+            h, f_shifted = self.plant_point(t, shifted, u)
+            dh_dx[:, j] = (h - measured) / step
+            df_dx[:, j] = (f_shifted - f) / step
+        df_du = np.empty((nx, n))
+        for k in range(n):
+            nudged = list(u)
+            step = FD_STEP * max(1.0, abs(u[k]))
+            nudged[k] += step
+            df_du[:, k] = (self.plant_point(t, x, nudged)[1] - f) / step
+        return dh_dx, df_dx, df_du
+
+    def plant_point(self, t: float, x: np.ndarray, u: list[float]) -> tuple[np.ndarray, np.ndarray]:
+        """Return the FMU's measured [q, q_dot] and its dx/dt at (t, x) under the command u."""
+        measured = self.plant.evaluate_outputs(t, x)[: 2 * self.n]
+        return np.array(measured), np.array(self.plant.derivatives(u))
+
+    def completed_integrator_step(self, t: float, x: np.ndarray) -> None:
+        """Tell the FMU an integrator step ended at (t, x), as FMI requires."""
+        self.plant.completed_integrator_step(t, x)
 
     def sample(self, t: float, y: np.ndarray) -> list[float]:
         """Return one results row (see :class:`~fmu_ctrl.recording.ColumnLayout`) at state y."""
@@ -233,13 +263,17 @@ class ContinuousRun:
                 raise SimulationError(f"solver {sim.solver} failed: {why}")
             if not np.all(np.isfinite(solver.y)):
                 return "non-finite state"
-            loop.plant.completed_integrator_step(t_now, solver.y[: loop.nx])
+            loop.completed_integrator_step(t_now, solver.y[: loop.nx])
             if next_sample < len(grid) and grid[next_sample] <= t_now:
-                interpolant = solver.dense_output()
-                while next_sample < len(grid) and grid[next_sample] <= t_now and not message:
-                    t = float(grid[next_sample])
-                    message = recorder.add(loop.sample(t, interpolant(t)))
+                # Every output time of this step from one evaluation of the interpolant.
+                last = int(np.searchsorted(grid, t_now, side="right"))
+                times = grid[next_sample:last]
+                states = solver.dense_output()(times).T
+                for t, y in zip(times.tolist(), states, strict=True):
+                    message = recorder.add(loop.sample(t, y))
                     next_sample += 1
+                    if message:
+                        break
             if not message:
                 message = wall_time_exceeded(self.started, sim.limits)
             if self.progress is not None:
@@ -266,7 +300,9 @@ def run_continuous(
     SimulationResult
     """
     run = ContinuousRun(scenario, loop, recorder, progress)
-    return end_of_run(run, recorder, loop.plant.identity, progress)
+    result = end_of_run(run, recorder, loop.plant.identity, progress)
+    result.controller_implementation = loop.implementation
+    return result
 
 
 def solver_statistics(solver: OdeSolver, steps: int) -> dict[str, int]:

@@ -10,7 +10,8 @@ decided in :mod:`fmu_ctrl.status`.
 
 from dataclasses import replace
 
-from fmu_ctrl.continuous import ClosedLoop, run_continuous
+from fmu_ctrl.continuous import run_continuous
+from fmu_ctrl.continuous_compiled import closed_loop
 from fmu_ctrl.controller import NussbaumPID
 from fmu_ctrl.deployment import deployment_column_names
 from fmu_ctrl.nussbaum import nussbaum_function
@@ -84,9 +85,7 @@ def simulate(
         check = FirstStepCheck(scenario.plant.positions, layout.slices["q"], on_row)
         recorder = Recorder(layout, scenario.simulation.limits, check)
         if mode == "continuous":
-            loop = ClosedLoop(
-                plant, controller, scenario.reference, scenario.plant.velocity_estimator
-            )
+            loop = closed_loop(scenario, plant, controller)
             result = run_continuous(scenario, loop, recorder, progress)
         elif compiled_controller_chosen(scenario):
             result = run_sampled_compiled(scenario, plant, controller, recorder, progress)

@@ -329,6 +329,15 @@ class PlantFMU:
         except Exception as exc:  # fmpy raises bare Exception, e.g. on instantiation
             raise self._failure(function, str(exc) or type(exc).__name__) from None
 
+    def raw_call_failure(self, what: str, function: str, status: int) -> SimulationError:
+        """Return the error of an fmi2 function called past fmpy's wrapper that returned `status`.
+
+        Worded as the wrapper's failure (``"<function> failed with status 3 (error)."``).
+        """
+        if status == fmi2Fatal:
+            self._fatal = True
+        return self._failure(what, str(FMICallException(function=function, status=status)))
+
     def _failure(self, function: str, what: str) -> SimulationError:
         # Called while an FMI failure is handled: after fmi2Fatal nothing may be called.
         if getattr(sys.exc_info()[1], "status", None) == fmi2Fatal:

@@ -212,7 +212,7 @@ class SimulationResult:
     fmu: FmuIdentity
     bounds: dict[str, Any] | None = None
     warnings: tuple[str, ...] = ()
-    controller_implementation: str = "python"  # or "compiled" (sampled mode)
+    controller_implementation: str = "python"  # or "compiled" (either mode)
 
 
 class Loop(Protocol):
