@@ -15,7 +15,7 @@ import numpy as np
 from scipy.integrate import BDF, DOP853, LSODA, RK23, RK45, OdeSolver, Radau
 
 from fmu_ctrl.controller import NussbaumPID
-from fmu_ctrl.controller_jacobian import controller_jacobian
+from fmu_ctrl.controller_jacobian import ControllerJacobian, controller_jacobian
 from fmu_ctrl.estimation import FilteredDerivative
 from fmu_ctrl.exceptions import SimulationError
 from fmu_ctrl.guards import refuse_non_finite
@@ -140,12 +140,8 @@ class ClosedLoop:
         nx + nc right-hand sides the solver would difference otherwise.
         """
         nx, nc, n = self.nx, self.nc, self.n
-        x, xi = y[:nx], y[nx : nx + nc]
-        q_ref, qd_ref = self.reference.evaluate_floats(t)
-        measured, u = self.measured_and_command(t, y, q_ref, qd_ref)
-        dh_dx, df_dx, df_du = self.plant_sensitivities(t, x, u)
-        c = controller_jacobian(self.controller, xi, measured[:n], measured[n:],
-                                np.array(q_ref), np.array(qd_ref))  # fmt: skip
+        u, c = self.command_and_blocks(t, y)
+        dh_dx, df_dx, df_du = self.plant_sensitivities(t, y[:nx], u)
         dq_dx, dqd_dx = dh_dx[:n], dh_dx[n:]
         jac = np.empty((nx + nc, nx + nc))
         jac[:nx, :nx] = df_dx + df_du @ (c.du_dq @ dq_dx + c.du_dqd @ dqd_dx)
@@ -154,15 +150,16 @@ class ClosedLoop:
         jac[nx:, nx:] = c.dxi_dxi
         return jac
 
-    def measured_and_command(
-        self, t: float, y: np.ndarray, q_ref: list[float], qd_ref: list[float]
-    ) -> tuple[np.ndarray, list[float]]:
-        """Return the measured [q, q_dot] (an array) and the command u at (t, y)."""
+    def command_and_blocks(self, t: float, y: np.ndarray) -> tuple[list[float], ControllerJacobian]:
+        """Return the command u at (t, y) and the controller's partial derivatives there."""
         nx, nc, n = self.nx, self.nc, self.n
+        xi = y[nx : nx + nc]
         measured = np.array(self.plant.evaluate_outputs(t, y[:nx])[: 2 * n])
-        u = self.controller.evaluate(y[nx : nx + nc].tolist(), measured[:n].tolist(),
-                                     measured[n:].tolist(), q_ref, qd_ref)[0]  # fmt: skip
-        return measured, u
+        q, qd = measured[:n], measured[n:]
+        q_ref, qd_ref = self.reference.evaluate_floats(t)
+        u = self.controller.evaluate(xi.tolist(), q.tolist(), qd.tolist(), q_ref, qd_ref)[0]
+        blocks = controller_jacobian(self.controller, xi, q, qd, np.array(q_ref), np.array(qd_ref))
+        return u, blocks
 
     def plant_sensitivities(
         self, t: float, x: np.ndarray, u: list[float]

@@ -35,6 +35,7 @@ from fmu_ctrl.compiled_controller import (
 )
 from fmu_ctrl.continuous import ClosedLoop
 from fmu_ctrl.controller import NussbaumPID
+from fmu_ctrl.controller_jacobian import ControllerJacobian, controller_blocks
 from fmu_ctrl.exceptions import SimulationError
 from fmu_ctrl.guards import refuse_non_finite
 from fmu_ctrl.heartbeat import beat
@@ -106,6 +107,11 @@ class CompiledClosedLoop(ClosedLoop):
         law.argtypes = [POINTER(NpidLaw), c_double, c_void_p, c_void_p]
         law.restype = c_int
         self._law = law
+        self._law_jacobian = load_library().npid_law_jacobian
+        self._law_jacobian.argtypes = [POINTER(NpidLaw), c_double, c_void_p, c_void_p]
+        self._law_jacobian.restype = None
+        self._jac = np.zeros((n + self.nc, 2 * n + self.nc))  # rows [u, dxi], columns [q, qd, xi]
+        self._p_jac = c_void_p(self._jac.ctypes.data)
         # Fixed buffers: y is copied in, the FMU and the law write d(y)/dt in place.
         self._y, self._dy = np.zeros(size), np.zeros(size)
         y_at, dy_at = self._y.ctypes.data, self._dy.ctypes.data
@@ -180,12 +186,12 @@ class CompiledClosedLoop(ClosedLoop):
                               t, [self._y[:nx], raw.u[:]])  # fmt: skip
         return dy
 
-    def measured_and_command(
-        self, t: float, y: np.ndarray, q_ref: list[float], qd_ref: list[float]
-    ) -> tuple[np.ndarray, list[float]]:
-        """Return the measured [q, q_dot] and the command u at (t, y), from the law in C."""
+    def command_and_blocks(self, t: float, y: np.ndarray) -> tuple[list[float], ControllerJacobian]:
+        """Return u at (t, y) and the controller's partial derivatives there, both from C."""
         self._evaluate_law(t, y)
-        return np.array(self.raw.y[: 2 * self.n]), self.raw.u[:]
+        u = self.raw.u[:]
+        self._law_jacobian(self._law_pointer, t, self._p_xi, self._p_jac)
+        return u, controller_blocks(self._jac, self.n)
 
     def plant_point(self, t: float, x: np.ndarray, u: list[float]) -> tuple[np.ndarray, np.ndarray]:
         """Return the FMU's [q, q_dot] and dx/dt at (t, x) under u, over the raw calls."""

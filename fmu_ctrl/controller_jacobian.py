@@ -153,6 +153,12 @@ def controller_jacobian(
     jac[rows, : 3 * n] += rate * g.alpha * psi_sq * dphi
     jac[rows, 3 * n : 3 * n + m] += rate * g.sigma * np.eye(m)
     jac[-1] = psi_sq * dgain + gain * dsq
+    return controller_blocks(jac, n)
+
+
+def controller_blocks(jac: Matrix, joints: int) -> ControllerJacobian:
+    """Return the blocks of one matrix, rows [u, d(xi)/dt], columns [q, qd, xi] (views)."""
+    n = joints
     return ControllerJacobian(
         du_dq=jac[:n, :n],
         du_dqd=jac[:n, n : 2 * n],
