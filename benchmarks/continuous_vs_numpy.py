@@ -1,20 +1,24 @@
 """The continuous run against a pure-numpy closed loop: prints figures, asserts nothing.
 
-Run from the repository root: ``python benchmarks/continuous_vs_numpy.py [--rounds N]``.
+Run from the repository root:
+``python benchmarks/continuous_vs_numpy.py [--rounds N] [--implementation auto|python]``.
 
 Ours is the run as a user gets it: the summary's ``timing.wall_time_s`` of
 ``simulate(scenarios/paper.json)`` (integration with the analytic Jacobian and
-output sampling).  Theirs is the same closed loop with no FMU, written in numpy
-from the equations of docs/theory.md (plant: the two-link arm; controller: the
-Nussbaum PID), integrated by ``scipy.integrate.solve_ivp`` alone with the same
-solver and tolerances and scipy's default finite-difference Jacobian.  The two
-run in alternating rounds and the ratio is of the two minima, so a machine that
-slows down for a while slows both.
+output sampling), with the compiled controller when a C compiler is there
+(``--implementation python``: the Python fallback).  Theirs is the same closed
+loop with no FMU, written in numpy from the equations of docs/theory.md (plant:
+the two-link arm; controller: the Nussbaum PID), integrated by
+``scipy.integrate.solve_ivp`` alone with the same solver and tolerances and
+scipy's default finite-difference Jacobian.  The two run in alternating rounds
+and the ratio is of the two minima, so a machine that slows down for a while
+slows both.
 """
 
 import argparse
 import os
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -65,24 +69,29 @@ def numpy_loop(scenario: Scenario) -> tuple[float, int, np.ndarray]:
     return time.perf_counter() - start, int(solution.nfev), solution.y[:2].T
 
 
-def ours(scenario: Scenario) -> tuple[float, dict, np.ndarray]:
-    """Run the scenario; return the summary's run wall time, solver counters and q(grid)."""
+def ours(scenario: Scenario) -> tuple[float, dict, np.ndarray, str]:
+    """Run the scenario; return the summary's run wall time, solver counters, q(grid) and
+    which controller implementation ran."""
     result = simulate(scenario)
     q = np.column_stack([result.data["q[1]"], result.data["q[2]"]])
-    return round(result.wall_time, 4), result.solver_stats, q
+    return round(result.wall_time, 4), result.solver_stats, q, result.controller_implementation
 
 
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--rounds", type=int, default=5)
+    parser.add_argument("--implementation", choices=("auto", "python", "compiled"),
+                        default="auto", help="ours: controller_implementation")  # fmt: skip
     args = parser.parse_args(argv)
     scenario = load_scenario(PAPER)
+    simulation = replace(scenario.simulation, controller_implementation=args.implementation)
+    scenario = replace(scenario, simulation=simulation)
     simulate(scenario)  # build and load the FMU once before timing
     theirs_s, ours_s = [], []
     for _ in range(args.rounds):
         seconds, nfev, q_theirs = numpy_loop(scenario)
         theirs_s.append(seconds)
-        wall, stats, q_ours = ours(scenario)
+        wall, stats, q_ours, implementation = ours(scenario)
         ours_s.append(wall)
     load = os.getloadavg()[0]
     sim = scenario.simulation
@@ -94,7 +103,7 @@ def main(argv: list[str] | None = None) -> None:
         f"(all {', '.join(f'{s:.2f}' for s in theirs_s)}), nfev {nfev}"
     )
     print(
-        f"  ours (summary run wall time):       min {min(ours_s):.3f} s  "
+        f"  ours ({implementation}, summary run wall time): min {min(ours_s):.3f} s  "
         f"(all {', '.join(f'{s:.2f}' for s in ours_s)}), {stats}"
     )
     print(f"  ratio ours / numpy (minima):        {min(ours_s) / min(theirs_s):.2f}")
