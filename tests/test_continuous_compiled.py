@@ -66,7 +66,7 @@ def test_compiled_loop_equals_python_loop(tmp_path, base, nussbaum, nodes):
 
 
 def test_compiled_run_matches_python_run_and_says_so(tmp_path):
-    """A short paper run: the same rows to rounding; the summary field names the path taken."""
+    """A short paper run: the same rows to rounding; the result names the path taken."""
     runs = {
         choice: simulate(load_scenario(scenario_file(
             tmp_path, "paper.json", stop_time=0.3, controller_implementation=choice)))
