@@ -103,13 +103,11 @@ class CompiledClosedLoop(ClosedLoop):
         super().__init__(plant, controller, reference, None)
         n, size = self.n, self.nx + self.nc
         self.raw = raw = raw_model_exchange_calls(plant)
-        law = load_library().npid_law
-        law.argtypes = [POINTER(NpidLaw), c_double, c_void_p, c_void_p]
-        law.restype = c_int
-        self._law = law
-        self._law_jacobian = load_library().npid_law_jacobian
-        self._law_jacobian.argtypes = [POINTER(NpidLaw), c_double, c_void_p, c_void_p]
-        self._law_jacobian.restype = None
+        library = load_library()
+        self._law, self._law_jacobian = library.npid_law, library.npid_law_jacobian
+        for function, result in ((self._law, c_int), (self._law_jacobian, None)):
+            function.argtypes = [POINTER(NpidLaw), c_double, c_void_p, c_void_p]
+            function.restype = result
         self._jac = np.zeros((n + self.nc, 2 * n + self.nc))  # rows [u, dxi], columns [q, qd, xi]
         self._p_jac = c_void_p(self._jac.ctypes.data)
         # Fixed buffers: y is copied in, the FMU and the law write d(y)/dt in place.
