@@ -8,6 +8,7 @@ can sample results on a fixed grid, report progress, and end a diverging or
 over-long run with what it has computed so far instead of hanging.
 """
 
+import math
 import time
 from typing import Any
 
@@ -258,7 +259,8 @@ class ContinuousRun:
             self.t = t_now = float(solver.t)
             if solver.status == "failed":
                 raise SimulationError(f"solver {sim.solver} failed: {why}")
-            if not np.all(np.isfinite(solver.y)):
+            # One sum on the common path: finite unless a state is not (or it overflows).
+            if not math.isfinite(solver.y.sum()) and not np.all(np.isfinite(solver.y)):
                 return "non-finite state"
             loop.completed_integrator_step(t_now, solver.y[: loop.nx])
             if next_sample < len(grid) and grid[next_sample] <= t_now:
