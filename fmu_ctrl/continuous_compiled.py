@@ -247,6 +247,8 @@ def closed_loop(scenario: Scenario, plant: ModelExchangePlant, controller: objec
     """
     estimator = scenario.plant.velocity_estimator
     filtered = estimator is not None
+    if scenario.controller.deployment is not None:  # sampled mode only; the C law has no layer
+        return ClosedLoop(plant, controller, scenario.reference, estimator)
     if compiled_controller_chosen(scenario) and compiled_loop_applies(plant, controller, filtered):
         return CompiledClosedLoop(plant, cast(NussbaumPID, controller), scenario.reference)
     return ClosedLoop(plant, controller, scenario.reference, estimator)
