@@ -2,7 +2,15 @@
 
 import numpy as np
 
-from fmu_ctrl.plots import RunLabels, figure_files, rendered, run_figures
+from fmu_ctrl.plots import (
+    FIGURE_STEMS,
+    RunLabels,
+    Sheet,
+    figure_files,
+    rehearse,
+    rendered,
+    run_figures,
+)
 
 NAMES = ["time", "q_d[1]", "q[1]", "qd_d[1]", "qd[1]", "e[1]", "Psi[1]", "u[1]", "zeta", "N",
          "psi_hat_norm"]  # fmt: skip
@@ -67,3 +75,29 @@ def test_figure_files_names_every_figure_in_every_format():
              "nussbaum"}  # fmt: skip
     assert set(files) == {f"{s}.{f}" for s in stems for f in ("svg", "pdf")}
     assert files["control.svg"]().startswith(b"<?xml") and files["control.pdf"]()[:4] == b"%PDF"
+
+
+def test_figure_stems_are_the_figures_in_their_order():
+    assert tuple(run_figures(results(np.ones(5)), RunLabels("r"), [])) == FIGURE_STEMS
+
+
+def test_a_figure_drawn_on_a_used_sheet_is_the_figure_drawn_alone():
+    """The sheet wipes and reuses its layouts: no trace of the figure before may stay.
+
+    Forward then backward, so each figure follows its neighbours of the same
+    layout both ways: symlog after linear and back, log after linear and
+    back, a legend after none, a run marked stopped after one that was not.
+    """
+    u = np.sin(np.linspace(0, 6, 20)) * np.r_[1000.0, np.ones(19)]  # a spike: symlog u, Psi
+    data = results(u)
+    stopped, finished = RunLabels("r", status="failed", end_time=0.5), RunLabels("r")
+    alone = {
+        (stem, labels.status): figure_files(data, labels, [0.2], dpi=20)[f"{stem}.png"]()
+        for stem, labels in [*((s, stopped) for s in FIGURE_STEMS), ("psi", finished)]
+    }
+    order = [*FIGURE_STEMS, *reversed(FIGURE_STEMS)]
+    sheet = Sheet()
+    rehearse(sheet, list(data.dtype.names), 3.0, RunLabels("other"), ("png",), 20, lambda: False)
+    for stem, labels in [*((s, stopped) for s in order), ("psi", finished)]:
+        drawn = figure_files(data, labels, [0.2], dpi=20, sheet=sheet)[f"{stem}.png"]()
+        assert drawn == alone[stem, labels.status], (stem, labels.status)
