@@ -5,6 +5,7 @@ The FMUs are built once per session (the built-in ones hash-cached in
 modules import the plain helpers (``ROOT``, ``cli_env``, ``run_cli``) from here.
 """
 
+import json
 import os
 import subprocess
 import sys
@@ -46,12 +47,14 @@ def cli_command(*args: object) -> list[str]:
 def run_cli(
     *args: object,
     cwd: Path | None = None,
-    timeout: float = 120.0,
+    timeout: float = 600.0,
     env: dict[str, str] | None = None,
 ) -> subprocess.CompletedProcess[str]:
     """Run ``fmu-ctrl ARGS`` as a user would, in a process of its own, and capture its output.
 
-    `env` holds extra environment variables on top of :func:`cli_env`.
+    `env` holds extra environment variables on top of :func:`cli_env`.  `timeout`
+    only ends a hung process: at load average 25 a 2-second check-gains took 120 s
+    of wall time, so the default is far above what any command here needs.
     """
     return subprocess.run(
         cli_command(*args),
@@ -105,6 +108,34 @@ INTERFACE = {
     "cs": '  <CoSimulation modelIdentifier="FaultPlant"'
     ' canHandleVariableCommunicationStepSize="true"/>',
 }
+
+
+def scenario_without_figures(path: Path, folder: Path, **simulation: object) -> Path:
+    """Write the scenario at `path` into `folder` with figures off and `simulation` keys set.
+
+    For tests that read the numbers only: the figures cost as much CPU as a
+    short run, and ``tests/test_simulate.py`` / ``tests/test_run_outputs.py``
+    check them.
+    """
+    document = json.loads(path.read_text())
+    document.setdefault("output", {})["figures"] = False
+    document["simulation"].update(simulation)
+    target = folder / path.name
+    target.write_text(json.dumps(document))
+    return target
+
+
+@pytest.fixture(scope="session")
+def paper_run(tmp_path_factory: pytest.TempPathFactory, plant_fmu_path: Path) -> tuple[int, Path]:
+    """``fmu-ctrl simulate scenarios/paper.json`` in full (20 s, figures): status and folder.
+
+    One run per worker, shared by every test that reads the paper run's results
+    (read-only: copy before changing anything).
+    """
+    from fmu_ctrl.cli import main
+
+    out = tmp_path_factory.mktemp("paper")
+    return main(["simulate", str(PAPER), "--out", str(out), "--quiet"]), out
 
 
 @pytest.fixture(scope="session")
@@ -193,3 +224,31 @@ def fault_fmu(tmp_path_factory) -> Callable[..., Path]:
         return cache[key]
 
     return make
+
+
+#: The files with the longest wall time (``pytest --durations``, docs/performance.md
+#: "Tests"), longest first.  pytest-xdist's ``--dist loadfile`` hands files out in
+#: collection order as workers free up, so starting with these and ending with the
+#: many short files keeps the workers busy until the end (the order of the tests
+#: inside a file, and what any test sees, is unchanged).
+LONGEST_FILES = (
+    "test_sweep_dask.py",
+    "test_vendor_fmu.py",
+    "test_simulate.py",
+    "test_interrupts.py",
+    "test_sweep_faults.py",
+    "test_sampled.py",
+    "test_run_outputs.py",
+    "test_ssp_libcosim.py",
+    "test_sweep.py",
+    "test_check_gains_cli.py",
+    "test_fault_fmus.py",
+    "test_watchdog.py",
+    "test_run_reliability.py",
+)
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """Put the tests of :data:`LONGEST_FILES` first, in that order (a stable sort)."""
+    rank = {name: k for k, name in enumerate(LONGEST_FILES)}
+    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))

@@ -130,12 +130,17 @@ def test_two_reports_of_one_design_are_byte_identical(tmp_path, period, capsys):
         expected = 1 if period else 0  # the paper's run sampled at 1 ms diverges
         assert main(["check-gains", str(PAPER), *extra, "--report", str(report_path)]) == expected
     capsys.readouterr()
+    if period is None:  # once from a process of its own: the hash is no per-process value
+        review = subprocess_check_gains([PAPER, "--json"]).stdout
+    else:
+        assert main(["check-gains", str(PAPER), "--json"]) == 0
+        review = capsys.readouterr().out
+    digest = json.loads(review)["scenario"]
     files = sorted(p.name for p in (tmp_path / "a").iterdir())
     assert files == ["r.md", "r_poles.png", "r_step.png"]
     for name in files:
         assert (tmp_path / "a" / name).read_bytes() == (tmp_path / "b" / name).read_bytes()
     report = (tmp_path / "a" / "r.md").read_text()
-    digest = json.loads(subprocess_check_gains([PAPER, "--json"]).stdout)["scenario"]
     assert digest["content_hash"] in report and "# Design review: paper" in report
     assert "![pole map](r_poles.png)" in report and "![step response](r_step.png)" in report
     assert not re.search(r"\d{4}-\d{2}-\d{2}|\d{2}:\d{2}:\d{2}", report)  # no timestamps

@@ -55,7 +55,7 @@ def test_a_closed_pipe_ends_with_one_line_and_no_traceback():
     first = proc.stdout.readline()
     proc.stdout.close()  # what head does after its line
     err = proc.stderr.read().decode()
-    proc.wait(timeout=120)
+    proc.wait(timeout=600)  # only ends a hung process; loaded machines are slow
     assert first == f"{PAPER}: ok\n".encode()
     assert err == "fmu-ctrl: error: output closed early (broken pipe)\n"
     assert proc.returncode == 1

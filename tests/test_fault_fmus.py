@@ -93,7 +93,7 @@ def test_a_segfault_in_process_is_what_isolation_prevents(tmp_path, fault_fmu):
     scratch = tmp_path / "scratch"  # the dead process's extracted FMU stays here
     scratch.mkdir()
     proc = run_cli(
-        "simulate", scenario, "--quiet", "--no-isolate", timeout=60, env={"TMPDIR": str(scratch)}
+        "simulate", scenario, "--quiet", "--no-isolate", env={"TMPDIR": str(scratch)}
     )  # fmt: skip
     assert proc.returncode == -signal.SIGSEGV
     # The directory was checked and locked before the run; no result reached it.

@@ -136,7 +136,7 @@ def test_nothing_is_called_after_fmi2_fatal(tmp_path, fault_fmu, capsys, place):
     if place == "--no-isolate":  # an abort would take the test process with it
         proc = subprocess.run(
             [sys.executable, "-m", "fmu_ctrl", "simulate", str(scenario), "--quiet", place],
-            capture_output=True, text=True, timeout=120,
+            capture_output=True, text=True, timeout=600,
             env={**__import__("os").environ, "PYTHONPATH": str(Path(__file__).parents[1])},
         )  # fmt: skip
         status, err = proc.returncode, proc.stderr

@@ -5,7 +5,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import PAPER
+from conftest import PAPER, scenario_without_figures
 
 from fmu_ctrl.cli import main
 from fmu_ctrl.estimation import BackwardDifference, SampledFilteredDerivative
@@ -16,6 +16,7 @@ def scenario(tmp_path: Path, name: str, simulation: dict, **plant) -> Path:
     doc["name"] = name
     doc["simulation"] = {"mode": "sampled", "output_interval": 0.01, **simulation}
     doc["plant"].update(plant)
+    doc["output"]["figures"] = False  # the numbers are what these tests read
     path = tmp_path / f"{name}.json"
     path.write_text(json.dumps(doc))
     return path
@@ -33,8 +34,9 @@ def run(path: Path, out: Path) -> tuple[int, dict, dict[str, np.ndarray]]:
 @pytest.fixture(scope="module")
 def continuous_4s(tmp_path_factory, plant_fmu_path):
     out = tmp_path_factory.mktemp("continuous")
-    assert main(["simulate", str(PAPER), "--out", str(out), "--stop-time", "4", "--quiet"]) == 0
-    return run_results(out)
+    path = scenario_without_figures(PAPER, out, stop_time=4.0)
+    assert main(["simulate", str(path), "--out", str(out / "out"), "--quiet"]) == 0
+    return run_results(out / "out")
 
 
 def run_results(out: Path) -> dict[str, np.ndarray]:
@@ -98,10 +100,10 @@ def test_sampled_model_exchange_and_co_simulation_agree(sampled_me_4s, sampled_c
         assert np.max(np.abs(cs[f"u[{j}]"][:k] - me[f"u[{j}]"])) < 1e-2
 
 
-def test_sampled_co_simulation_tracks_like_the_continuous_paper_run(sampled_cs_20s, tmp_path):
+def test_sampled_co_simulation_tracks_like_the_continuous_paper_run(sampled_cs_20s, paper_run):
     status, summary, cs = sampled_cs_20s
-    assert main(["simulate", str(PAPER), "--out", str(tmp_path), "--quiet"]) == 0
-    c = run_results(tmp_path)
+    assert paper_run[0] == 0
+    c = run_results(paper_run[1])
     last5 = cs["time"] >= 15.0
     for j in (1, 2):
         assert np.max(np.abs(cs[f"e[{j}]"][last5])) < 0.1
@@ -153,6 +155,7 @@ def test_continuous_filtered_derivative_with_a_fast_filter_follows_true_velocity
     doc = json.loads(PAPER.read_text())
     doc["plant"]["velocity_estimator"] = {"type": "filtered_derivative", "cutoff_hz": 2000.0}
     doc["simulation"]["stop_time"] = 4.0
+    doc["output"]["figures"] = False
     path = tmp_path / "cf.json"
     path.write_text(json.dumps(doc))
     status, _, r = run(path, tmp_path / "out")

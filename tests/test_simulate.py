@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import PAPER, SCENARIOS, run_cli
+from conftest import PAPER, SCENARIOS, run_cli, scenario_without_figures
 
 from fmu_ctrl.cli import main
 
@@ -20,22 +20,21 @@ def read_results(directory: Path) -> dict[str, np.ndarray]:
     return {name: table[:, k] for k, name in enumerate(rows[0])}
 
 
-@pytest.fixture(scope="module")
-def paper_run(tmp_path_factory, plant_fmu_path):
-    out = tmp_path_factory.mktemp("paper")
-    status = main(["simulate", str(SCENARIOS / "paper.json"), "--out", str(out), "--quiet"])
-    return status, out
-
-
 @pytest.mark.parametrize("scenario", ["paper.json", "paper_kappa_neg.json"])
-def test_tracking_settles_as_the_paper_claims(scenario, tmp_path, plant_fmu_path):
+def test_tracking_settles_as_the_paper_claims(scenario, tmp_path, request):
     """Max |e_i| over the last 5 s below 0.1 rad, |e_i(20 s)| below 0.01 rad, all finite.
 
     The kappa = -I scenario runs the very same controller: the Nussbaum gain
-    finds the reversed control direction by itself.
+    finds the reversed control direction by itself.  The paper's own run is the
+    shared full run (conftest ``paper_run``); the other has its figures off.
     """
-    assert main(["simulate", str(SCENARIOS / scenario), "--out", str(tmp_path), "--quiet"]) == 0
-    r = read_results(tmp_path)
+    if scenario == "paper.json":
+        status, out = request.getfixturevalue("paper_run")
+    else:
+        path, out = scenario_without_figures(SCENARIOS / scenario, tmp_path), tmp_path / "out"
+        status = main(["simulate", str(path), "--out", str(out), "--quiet"])
+    assert status == 0
+    r = read_results(out)
     t = r["time"]
     assert t[0] == 0.0 and t[-1] == pytest.approx(20.0)
     assert all(np.all(np.isfinite(column)) for column in r.values())
@@ -93,15 +92,18 @@ def test_results_columns_and_recorded_terms(paper_run):
 
 
 def test_stop_time_override(tmp_path, plant_fmu_path):
-    args = ["simulate", str(SCENARIOS / "paper.json"), "--out", str(tmp_path)]
+    path = scenario_without_figures(PAPER, tmp_path)
+    args = ["simulate", str(path), "--out", str(tmp_path / "out")]
     assert main([*args, "--stop-time", "0.5", "--quiet"]) == 0
-    r = read_results(tmp_path)
+    r = read_results(tmp_path / "out")
     assert r["time"][-1] == pytest.approx(0.5)
 
 
 def test_console_script_runs_and_prints_a_summary(tmp_path, plant_fmu_path):
     """The installed entry point, as a user types it."""
-    proc = run_cli("simulate", PAPER, "--out", tmp_path, "--stop-time", "1")
+    # Figures off: their cost is a run's, and test_paper_run_writes_... checks them.
+    path = scenario_without_figures(PAPER, tmp_path)
+    proc = run_cli("simulate", path, "--out", tmp_path / "out", "--stop-time", "1")
     assert proc.returncode == 0, proc.stderr
     assert "status      ok at t = 1 s" in proc.stdout
     assert "Traceback" not in proc.stderr
@@ -126,7 +128,7 @@ def paper_with_typo() -> str:
 def test_bad_scenario_exits_2_with_one_line(tmp_path, document, field):
     path = tmp_path / "bad.json"
     path.write_text(document)
-    proc = run_cli("simulate", path, cwd=tmp_path, timeout=60)
+    proc = run_cli("simulate", path, cwd=tmp_path)
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and str(path) in lines[0] and field in lines[0]
@@ -160,10 +162,10 @@ def test_build_plant_writes_a_usable_fmu(tmp_path, capsys):
 
 def test_three_link_arm_runs_the_same_controller(tmp_path, plant_fmu_path):
     """Nothing assumes two joints: the paper's controller on the built-in three-link arm."""
-    path = SCENARIOS / "three_link.json"
-    assert main(["simulate", str(path), "--out", str(tmp_path), "--quiet"]) == 0
-    r = read_results(tmp_path)
-    summary = json.loads((tmp_path / "summary.json").read_text())
+    path = scenario_without_figures(SCENARIOS / "three_link.json", tmp_path)
+    assert main(["simulate", str(path), "--out", str(tmp_path / "out"), "--quiet"]) == 0
+    r = read_results(tmp_path / "out")
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert summary["fmu"]["model_name"] == "ThreeLinkArm"
     assert len(summary["metrics"]["max_abs_e_last_quarter"]) == 3
     last5 = r["time"] >= 15.0

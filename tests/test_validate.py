@@ -35,7 +35,7 @@ def test_validate_as_a_process_prints_one_line_per_file_and_no_traceback():
     names = sorted(EXPECTED)
     proc = run_cli(
         "validate", "scenarios/paper.json", *(f"tests/bad_scenarios/{n}" for n in names),
-        cwd=ROOT, timeout=60,
+        cwd=ROOT,
     )  # fmt: skip
     assert proc.returncode == 2
     assert proc.stdout == "scenarios/paper.json: ok\n"
