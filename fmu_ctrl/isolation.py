@@ -447,6 +447,9 @@ def watch(
             messages, closed = read_available(fd, stream.buffer, POLL_INTERVAL)
         except MalformedMessage as exc:
             kill_group(child)
+            # What arrived whole before the garbage (in the same read) is the child's: keep it.
+            for message in exc.messages:
+                take(message, stream, progress)
             return RunStatus.FAILED, f"{exc}: killed the FMU process at t = {stream.time:.6g} s"
         now = time.perf_counter()
         for message in messages:
@@ -477,7 +480,18 @@ def watch(
 
 
 class MalformedMessage(Exception):
-    """The pipe carried something the child's sender cannot have written."""
+    """The pipe carried something the child's sender cannot have written.
+
+    Attributes
+    ----------
+    messages : list
+        The whole messages read ahead of the malformed one: rows the child did
+        send, which the run keeps.
+    """
+
+    def __init__(self, text: str, messages: list[Any]) -> None:
+        super().__init__(text)
+        self.messages = messages
 
 
 def read_available(fd: int, buffer: bytearray, timeout: float) -> tuple[list[Any], bool]:
@@ -510,7 +524,8 @@ def read_available(fd: int, buffer: bytearray, timeout: float) -> tuple[list[Any
         if size < 0 or size > MAX_MESSAGE_BYTES:
             raise MalformedMessage(
                 f"malformed message on the pipe ({size} bytes announced, limit "
-                f"{MAX_MESSAGE_BYTES >> 20} MiB)"
+                f"{MAX_MESSAGE_BYTES >> 20} MiB)",
+                messages,
             )
         if len(buffer) < header + size:
             break
@@ -519,7 +534,7 @@ def read_available(fd: int, buffer: bytearray, timeout: float) -> tuple[list[Any
         try:
             messages.append(pickle.loads(payload))
         except Exception as exc:  # noqa: BLE001 - whatever garbage unpickles into
-            raise MalformedMessage(f"malformed message on the pipe ({exc})") from None
+            raise MalformedMessage(f"malformed message on the pipe ({exc})", messages) from None
     return messages, closed
 
 

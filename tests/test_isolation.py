@@ -173,3 +173,20 @@ def test_a_child_never_given_the_go_is_removed_and_runs_nothing(tmp_path, fault_
     assert proc.returncode == 2
     assert proc.stderr.endswith("cannot write results there: exists and is not a directory\n")
     assert list(scratch.iterdir()) == []  # the child's folder went with it, nothing extracted
+
+
+def test_whole_messages_ahead_of_garbage_in_one_read_are_kept():
+    """Rows that reached the pipe before a stray 1 GiB header survive it (same read)."""
+    from fmu_ctrl.isolation import MalformedMessage, read_available
+
+    rows = [("row", (0.01 * k, 1.0)) for k in range(3)]
+    framed = b"".join(struct.pack("!i", len(p)) + p for p in map(pickle.dumps, rows))
+    reader, writer = os.pipe()
+    try:
+        os.write(writer, framed + bytes([0x40, 0, 0, 0]))
+        with pytest.raises(MalformedMessage) as caught:
+            read_available(reader, bytearray(), timeout=5.0)
+    finally:
+        os.close(reader)
+        os.close(writer)
+    assert caught.value.messages == rows
