@@ -119,7 +119,9 @@ def _handle(signum: int, _frame: FrameType | None) -> None:
 class RunSignals:
     """Install the run's SIGINT/SIGTERM handling for the duration of a ``with`` block.
 
-    Outside the main thread (where handlers cannot be installed) it does nothing.
+    The previous handlers come back when the block ends, unless a signal arrived
+    in it: an interrupted command keeps the rule until it exits.  Outside the
+    main thread (where handlers cannot be installed) it does nothing.
     """
 
     def __enter__(self) -> "RunSignals":
@@ -131,7 +133,10 @@ class RunSignals:
         return self
 
     def __exit__(self, *exc: object) -> None:
-        if self._installed:
+        # After an interrupt the rule stays until the process ends: the command is on
+        # its way out with status 130, and a second signal landing after this block
+        # would otherwise meet Python's defaults (SIGTERM kills, SIGINT a traceback).
+        if self._installed and not self.interrupted:
             for s, handler in self._previous.items():
                 signal.signal(s, handler)
 

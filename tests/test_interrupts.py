@@ -170,3 +170,20 @@ def test_a_second_signal_never_raises_again():
             for _ in range(1000):
                 pass
         assert signals_received() == 2 and signals.interrupted
+
+
+def test_a_signal_after_an_interrupted_run_ends_neither_kills_nor_raises():
+    """The second SIGTERM/SIGINT may land after the run's block: it only counts there too."""
+    probe = (
+        "import os, signal\n"
+        "from fmu_ctrl.interrupts import RunSignals, signals_received\n"
+        "for signum in (signal.SIGTERM, signal.SIGINT):\n"
+        "    with RunSignals():\n"
+        "        os.kill(os.getpid(), signum)\n"
+        "    os.kill(os.getpid(), signum)\n"
+        "    assert signals_received() == 2, signals_received()\n"
+        "print('alive')\n"
+    )
+    done = subprocess.run([sys.executable, "-c", probe], env=cli_env(), capture_output=True,
+                          text=True, timeout=600)  # fmt: skip
+    assert (done.returncode, done.stdout.strip()) == (0, "alive"), done.stderr
