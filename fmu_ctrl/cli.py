@@ -21,6 +21,7 @@ from typing import TYPE_CHECKING
 from fmu_ctrl import __version__
 from fmu_ctrl.echo import quote_text
 from fmu_ctrl.exceptions import FmuCtrlError, FmuCtrlWarning, InputError
+from fmu_ctrl.interrupts import hold_signals_while_leaving
 from fmu_ctrl.status import EXIT_FAILED, EXIT_INPUT, EXIT_INTERRUPTED, EXIT_OK, RunStatus
 
 if TYPE_CHECKING:
@@ -719,6 +720,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         with warnings_as_lines():
             status = args.handler(args)
         sys.stdout.flush()  # here, not at exit: a closed pipe must be caught below
+        if status == EXIT_INTERRUPTED:
+            hold_signals_while_leaving()
         return status
     except BrokenPipeError:
         # The reader went away (``| head -1``): say so once; no flush error at exit.
@@ -734,6 +737,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_FAILED
     except KeyboardInterrupt:
         print("fmu-ctrl: interrupted", file=sys.stderr)
+        hold_signals_while_leaving()
         return EXIT_INTERRUPTED
 
 

@@ -200,3 +200,17 @@ def masked() -> Iterator[None]:
 def _hold_default(_signum: int, _frame: FrameType | None) -> None:
     """SIGINT inside a masked block when no RunSignals is installed: raise after it."""
     _STATE.held = True
+
+
+def hold_signals_while_leaving() -> None:
+    """Ignore SIGINT and SIGTERM for the rest of an interrupted command's life.
+
+    Python's teardown puts back the default handlers of signals that have a
+    Python handler (SIGTERM then kills, SIGINT raises a traceback), so a second
+    signal landing after the files are written, while the interpreter winds
+    down, would change the exit status from 130.  An ignored signal stays
+    ignored through the teardown.  For the command line's exit path only.
+    """
+    if threading.current_thread() is threading.main_thread():
+        for s in HANDLED:
+            signal.signal(s, signal.SIG_IGN)

@@ -187,3 +187,19 @@ def test_a_signal_after_an_interrupted_run_ends_neither_kills_nor_raises():
     done = subprocess.run([sys.executable, "-c", probe], env=cli_env(), capture_output=True,
                           text=True, timeout=600)  # fmt: skip
     assert (done.returncode, done.stdout.strip()) == (0, "alive"), done.stderr
+
+
+def test_an_interrupted_command_ignores_signals_while_the_interpreter_winds_down():
+    """Python's teardown restores default handlers: SIGTERM there would end with -15, not 130."""
+    probe = (
+        "import signal, sys\n"
+        "import fmu_ctrl.cli as cli\n"
+        "for status in (0, 130):\n"
+        "    cli.run_simulate = lambda args, status=status: status\n"
+        "    assert cli.main(['simulate', 'x.json']) == status\n"
+        "    print(status, signal.getsignal(signal.SIGTERM) is signal.SIG_IGN,\n"
+        "          signal.getsignal(signal.SIGINT) is signal.SIG_IGN)\n"
+    )
+    done = subprocess.run([sys.executable, "-c", probe], env=cli_env(), capture_output=True,
+                          text=True, timeout=600)  # fmt: skip
+    assert done.stdout.split("\n")[:2] == ["0 False False", "130 True True"], done.stderr
