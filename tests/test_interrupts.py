@@ -172,6 +172,12 @@ def test_a_second_signal_never_raises_again():
         assert signals_received() == 2 and signals.interrupted
 
 
+def run_probe(probe: str) -> subprocess.CompletedProcess:
+    """Run Python code in a fresh interpreter (its signal handlers are its own)."""
+    return subprocess.run([sys.executable, "-c", probe], env=cli_env(), capture_output=True,
+                          text=True, timeout=600)  # fmt: skip
+
+
 def test_a_signal_after_an_interrupted_run_ends_neither_kills_nor_raises():
     """The second SIGTERM/SIGINT may land after the run's block: it only counts there too."""
     probe = (
@@ -184,8 +190,7 @@ def test_a_signal_after_an_interrupted_run_ends_neither_kills_nor_raises():
         "    assert signals_received() == 2, signals_received()\n"
         "print('alive')\n"
     )
-    done = subprocess.run([sys.executable, "-c", probe], env=cli_env(), capture_output=True,
-                          text=True, timeout=600)  # fmt: skip
+    done = run_probe(probe)
     assert (done.returncode, done.stdout.strip()) == (0, "alive"), done.stderr
 
 
@@ -200,6 +205,5 @@ def test_an_interrupted_command_ignores_signals_while_the_interpreter_winds_down
         "    print(status, signal.getsignal(signal.SIGTERM) is signal.SIG_IGN,\n"
         "          signal.getsignal(signal.SIGINT) is signal.SIG_IGN)\n"
     )
-    done = subprocess.run([sys.executable, "-c", probe], env=cli_env(), capture_output=True,
-                          text=True, timeout=600)  # fmt: skip
+    done = run_probe(probe)
     assert done.stdout.split("\n")[:2] == ["0 False False", "130 True True"], done.stderr
