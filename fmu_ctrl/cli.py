@@ -356,7 +356,7 @@ def run_simulate(args: argparse.Namespace) -> int:
     from fmu_ctrl.interrupts import RunSignals
     from fmu_ctrl.output_directory import OutputDirectory
 
-    with RunSignals() as signals:
+    with RunSignals(leaving_after_interrupt=True) as signals:
         scenario = load_checked_scenario(args.scenario, args)
         # Started first: matplotlib loads in the worker while this process loads the run's.
         # An isolated run's child starts next, while the output folder is checked; it
@@ -594,7 +594,7 @@ def run_sweep(args: argparse.Namespace) -> int:
         facts = {"kind": "local", "workers": executor.workers}
     timeout = args.timeout if args.timeout is not None else DEFAULT_STALL_TIMEOUT
     # SIGTERM as Ctrl-C; the first signal interrupts the runs, never the writing.
-    with RunSignals() as signals:
+    with RunSignals(leaving_after_interrupt=True) as signals:
         try:
             with signals.interruptible():
                 records, progress = run_all(

@@ -119,10 +119,20 @@ def _handle(signum: int, _frame: FrameType | None) -> None:
 class RunSignals:
     """Install the run's SIGINT/SIGTERM handling for the duration of a ``with`` block.
 
-    The previous handlers come back when the block ends, unless a signal arrived
-    in it: an interrupted command keeps the rule until it exits.  Outside the
-    main thread (where handlers cannot be installed) it does nothing.
+    The previous handlers come back when the block ends.  With
+    `leaving_after_interrupt` (the command line, which exits after the block),
+    an interrupted block instead ends with SIGINT and SIGTERM ignored for the
+    rest of the process (:func:`hold_signals_while_leaving`).  Outside the main
+    thread (where handlers cannot be installed) it does nothing.
+
+    Parameters
+    ----------
+    leaving_after_interrupt : bool
+        Whether the process exits once an interrupted block ends.
     """
+
+    def __init__(self, leaving_after_interrupt: bool = False) -> None:
+        self._leaving = leaving_after_interrupt
 
     def __enter__(self) -> "RunSignals":
         self._installed = threading.current_thread() is threading.main_thread()
@@ -133,12 +143,16 @@ class RunSignals:
         return self
 
     def __exit__(self, *exc: object) -> None:
-        # After an interrupt the rule stays until the process ends: the command is on
-        # its way out with status 130, and a second signal landing after this block
-        # would otherwise meet Python's defaults (SIGTERM kills, SIGINT a traceback).
-        if self._installed and not self.interrupted:
-            for s, handler in self._previous.items():
-                signal.signal(s, handler)
+        if not self._installed:
+            return
+        if self._leaving and self.interrupted:
+            # The command is on its way out with status 130: a second signal landing
+            # after this block would meet Python's defaults (SIGTERM kills, SIGINT a
+            # traceback), also during the interpreter's teardown.
+            hold_signals_while_leaving()
+            return
+        for s, handler in self._previous.items():
+            signal.signal(s, handler)
 
     @property
     def interrupted(self) -> bool:

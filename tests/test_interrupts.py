@@ -159,6 +159,7 @@ def test_a_signal_inside_a_masked_block_is_held_until_it_ends():
 
 
 def test_a_second_signal_never_raises_again():
+    before = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
     with RunSignals() as signals:
         with pytest.raises(KeyboardInterrupt), signals.interruptible():
             os.kill(os.getpid(), signal.SIGTERM)
@@ -170,6 +171,8 @@ def test_a_second_signal_never_raises_again():
             for _ in range(1000):
                 pass
         assert signals_received() == 2 and signals.interrupted
+    # A library caller's handlers come back, interrupted or not.
+    assert {s: signal.getsignal(s) for s in before} == before
 
 
 def run_probe(probe: str) -> subprocess.CompletedProcess:
@@ -179,15 +182,15 @@ def run_probe(probe: str) -> subprocess.CompletedProcess:
 
 
 def test_a_signal_after_an_interrupted_run_ends_neither_kills_nor_raises():
-    """The second SIGTERM/SIGINT may land after the run's block: it only counts there too."""
+    """The second SIGTERM/SIGINT may land after the command's block: it is ignored there."""
     probe = (
         "import os, signal\n"
         "from fmu_ctrl.interrupts import RunSignals, signals_received\n"
         "for signum in (signal.SIGTERM, signal.SIGINT):\n"
-        "    with RunSignals():\n"
+        "    with RunSignals(leaving_after_interrupt=True):\n"
         "        os.kill(os.getpid(), signum)\n"
-        "    os.kill(os.getpid(), signum)\n"
-        "    assert signals_received() == 2, signals_received()\n"
+        "    os.kill(os.getpid(), signum)  # ignored from here on\n"
+        "    assert signals_received() == 1, signals_received()\n"
         "print('alive')\n"
     )
     done = run_probe(probe)
