@@ -169,6 +169,14 @@ def wall_time_exceeded(started: float, limits: Limits) -> str:
     return ""
 
 
+def checkpoint(started: float, limits: Limits, progress: Progress | None, t: float) -> str:
+    """Return the wall-time message at a periodic check of a loop, else report `t` and ``""``."""
+    message = wall_time_exceeded(started, limits)
+    if not message and progress is not None:
+        progress(t)
+    return message
+
+
 def rows_to_array(rows: list[list[float]], names: list[str]) -> np.ndarray:
     """Return the sampled rows as a structured array with one float field per column."""
     dtype = np.dtype([(name, np.float64) for name in names])

@@ -26,10 +26,10 @@ from fmu_ctrl.plant import CoSimulationPlant, ModelExchangePlant, PlantFMU
 from fmu_ctrl.recording import (
     Recorder,
     SimulationResult,
+    checkpoint,
     command_violation,
     end_of_run,
     results_row,
-    wall_time_exceeded,
 )
 from fmu_ctrl.scenario import CO_SIMULATION, MODEL_EXCHANGE, Scenario, VelocityEstimator
 from fmu_ctrl.status import Progress
@@ -246,11 +246,9 @@ class SampledRun:
                 xi = [a + h * b for a, b in zip(xi, dxi, strict=True)]
             stepper.advance(t)
             if k % CHECK_EVERY == 0:
-                message = wall_time_exceeded(self.started, sim.limits)
+                message = checkpoint(self.started, sim.limits, self.progress, t)
                 if message:
                     return message
-                if self.progress is not None:
-                    self.progress(t)
         return ""
 
     def deployed_row(

@@ -35,7 +35,7 @@ from fmu_ctrl.guards import refuse_non_finite
 from fmu_ctrl.heartbeat import beat
 from fmu_ctrl.plant import CoSimulationPlant, PlantFMU
 from fmu_ctrl.raw_fmi import LAST_GOOD_STATUS, raw_calls, step_failure, unit_scales
-from fmu_ctrl.recording import Recorder, SimulationResult, end_of_run, wall_time_exceeded
+from fmu_ctrl.recording import Recorder, SimulationResult, checkpoint, end_of_run
 from fmu_ctrl.sampled import (
     CHECK_EVERY,
     HELD_INPUT_PLANTS,
@@ -216,11 +216,9 @@ class CompiledSampledRun:
                     if status > LAST_GOOD_STATUS:
                         raise step_failure(plant, "fmi2DoStep", status, t + offset)
                 if k % CHECK_EVERY == 0:
-                    message = wall_time_exceeded(self.started, sim.limits)
+                    message = checkpoint(self.started, sim.limits, self.progress, t)
                     if message:
                         return message
-                    if self.progress is not None:
-                        self.progress(t)
         finally:
             self.k, self.t = k, t
         return ""
@@ -261,11 +259,9 @@ class CompiledSampledRun:
                     return ""
                 stepper.advance(t)
                 if k % CHECK_EVERY == 0:
-                    message = wall_time_exceeded(self.started, sim.limits)
+                    message = checkpoint(self.started, sim.limits, self.progress, t)
                     if message:
                         return message
-                    if self.progress is not None:
-                        self.progress(t)
         finally:
             self.k, self.t = k, t
         return ""
