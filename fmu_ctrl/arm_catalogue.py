@@ -22,10 +22,12 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from fmu_ctrl.exceptions import InputError
+
+if TYPE_CHECKING:
+    import numpy as np
 
 #: ``modelIdentifier`` of the default built-in plant, also its shared library's name.
 MODEL_IDENTIFIER = "TwoLinkArm"
@@ -106,6 +108,11 @@ class ArmModel:
         -------
         ndarray
         """
+        # numpy here, not at the top: the command line's parser lists the catalogue's
+        # arms, and `fmu-ctrl --help` (or a simulate's figure worker start) need not wait
+        # for numpy.
+        import numpy as np
+
         p = self.link_parameters(overrides)
         n = self.n_links
         q = np.atleast_2d(np.asarray(q, dtype=float))
