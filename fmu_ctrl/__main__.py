@@ -1,7 +1,5 @@
 """Run the command line as ``python -m fmu_ctrl``."""
 
-import sys
+from fmu_ctrl.cli import console_main
 
-from fmu_ctrl.cli import main
-
-sys.exit(main())
+console_main()

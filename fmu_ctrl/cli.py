@@ -6,6 +6,7 @@ are written), 2 bad input (one line on stderr, no traceback), 130 interrupted.
 
 import argparse
 import difflib
+import gc
 import math
 import os
 import stat
@@ -741,5 +742,20 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_INTERRUPTED
 
 
+def console_main() -> None:
+    """Entry point of the ``fmu-ctrl`` console script and of ``python -m fmu_ctrl``.
+
+    :func:`main`, then exit with its status.  When it returns every file is
+    written and closed and every child reaped; what is left is the
+    interpreter's teardown, which frees what the command imported (numpy,
+    scipy, fmpy) collection by collection: a quarter of a second here.
+    Frozen objects are left to the operating system; atexit handlers and
+    buffered streams are still run and flushed as on any exit.
+    """
+    status = main()
+    gc.freeze()
+    sys.exit(status)
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    console_main()
