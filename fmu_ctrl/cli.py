@@ -353,16 +353,19 @@ def run_simulate(args: argparse.Namespace) -> int:
     and locked before the FMU is touched: nothing computed can be lost to a
     signal or to a directory that turns out unusable after the run.
     """
-    from fmu_ctrl.figure_worker import figure_worker_for
+    from fmu_ctrl.figure_worker import figure_worker_started, rehearsing
     from fmu_ctrl.interrupts import RunSignals
     from fmu_ctrl.output_directory import OutputDirectory
 
-    with RunSignals(leaving_after_interrupt=True) as signals:
+    # The figure worker starts first, before the scenario is read: its matplotlib loads
+    # while this process loads the scenario and the run's modules (it is stopped at
+    # once if the scenario turns out bad or writes no figures).  An isolated run's
+    # child starts next, while the output folder is checked; it touches the FMU only
+    # once run() gives it the go.
+    with RunSignals(leaving_after_interrupt=True) as signals, figure_worker_started() as worker:
         scenario = load_checked_scenario(args.scenario, args)
-        # Started first: matplotlib loads in the worker while this process loads the run's.
-        # An isolated run's child starts next, while the output folder is checked; it
-        # touches the FMU only once run() gives it the go.
-        with figure_worker_for(scenario) as figures, run_function(args, scenario) as run:
+        figures = rehearsing(worker, scenario)
+        with run_function(args, scenario) as run:
             with OutputDirectory(args.out or scenario.output.directory) as directory:
                 result = run_watched(run, scenario, signals, args.quiet)
                 status = write_and_report(result, scenario, directory, signals, args.quiet,

@@ -2,11 +2,13 @@
 
 Drawing the figures costs more than the rest of what ``simulate`` does after
 the run, and importing matplotlib nearly as much again.  So ``simulate``
-starts this worker (``python -m fmu_ctrl.figure_worker``) as soon as the
-scenario is read: while the run executes, the worker imports matplotlib and
-rehearses the figures on made-up data with the run's columns and time span
-(fonts, mathtext, the time axis laid out once, :func:`fmu_ctrl.plots.rehearse`),
-on another core.  After the run the parent hands it the results and writes
+starts this worker (``python -m fmu_ctrl.figure_worker``) first, before it
+reads the scenario (:func:`figure_worker_started`; stopped at once if the
+scenario is refused or writes no figures): while this process reads the
+scenario, loads scipy and runs, the worker imports matplotlib and, once
+:func:`rehearsing` has sent it the run's columns and time span, rehearses the
+figures on made-up data (fonts, mathtext, the time axis laid out once,
+:func:`fmu_ctrl.plots.rehearse`), on another core.  After the run the parent hands it the results and writes
 results.csv and the summary; meanwhile the worker forks once and the two
 processes take the figures from a shared queue (one byte per figure in a
 pipe), each writing its files atomically into the output directory and
@@ -196,8 +198,11 @@ class FigureWorker:
 
     def close(self) -> None:
         """Stop the worker if it still runs, and reap it."""
-        if self._ended:
-            try:  # it said "end" (or closed its output) and is leaving on its own
+        delivered = self.files is not None and self.done.issuperset(self.files)
+        if self._ended or delivered:
+            # It said "end", closed its output or wrote every file: it is leaving on its
+            # own (a SIGTERM now would cost it an unwinding and a teardown to wait for).
+            try:
                 self.process.wait(timeout=STOP_GRACE)
             except subprocess.TimeoutExpired:
                 pass
@@ -248,33 +253,70 @@ def start_figure_worker() -> FigureWorker | None:
 
 
 @contextmanager
-def figure_worker_for(scenario: "Scenario") -> Iterator[FigureWorker | None]:
-    """Start a figure worker for the scenario's run, rehearsing while the run executes.
+def figure_worker_started() -> Iterator[FigureWorker | None]:
+    """Start a figure worker now, and stop and reap it on leaving; None if it cannot start.
 
-    Yields None when the scenario writes no figures or no worker could start.
-    Started before anything heavy is imported, so its start overlaps ours too.
+    ``simulate`` starts it before reading the scenario: matplotlib then loads
+    in the worker while this process loads the rest.  :func:`rehearsing`
+    gives it the scenario.
 
     Yields
     ------
     FigureWorker or None
     """
-    worker = start_figure_worker() if scenario.output.figures else None
+    worker = start_figure_worker()
     try:
-        if worker is not None:
-            from fmu_ctrl.recording import ColumnLayout
-
-            rehearsal = {"columns": ColumnLayout(scenario.joints, False).names,
-                         "stop_time": scenario.simulation.stop_time,
-                         "formats": scenario.output.figure_formats, "dpi": scenario.output.dpi,
-                         "labels": {"scenario": scenario.name}}  # fmt: skip
-            try:
-                worker.send("rehearse", rehearsal)
-            except WorkerGone:
-                pass  # found out, and said, when the figures are asked for
         yield worker
     finally:
         if worker is not None:
             worker.close()
+
+
+def rehearsing(worker: FigureWorker | None, scenario: "Scenario") -> FigureWorker | None:
+    """Return `worker` rehearsing the scenario's figures; None if it writes none (worker stopped).
+
+    Parameters
+    ----------
+    worker : FigureWorker or None
+        From :func:`figure_worker_started`.
+    scenario : Scenario
+
+    Returns
+    -------
+    FigureWorker or None
+    """
+    if worker is None or not scenario.output.figures:
+        if worker is not None:
+            worker.close()
+        return None
+    from fmu_ctrl.recording import ColumnLayout
+
+    rehearsal = {"columns": ColumnLayout(scenario.joints, False).names,
+                 "stop_time": scenario.simulation.stop_time,
+                 "formats": scenario.output.figure_formats, "dpi": scenario.output.dpi,
+                 "labels": {"scenario": scenario.name}}  # fmt: skip
+    try:
+        worker.send("rehearse", rehearsal)
+    except WorkerGone:
+        pass  # found out, and said, when the figures are asked for
+    return worker
+
+
+@contextmanager
+def figure_worker_for(scenario: "Scenario") -> Iterator[FigureWorker | None]:
+    """Start a figure worker for the scenario's run, rehearsing while the run executes.
+
+    Yields None when the scenario writes no figures or no worker could start.
+
+    Yields
+    ------
+    FigureWorker or None
+    """
+    if not scenario.output.figures:
+        yield None
+        return
+    with figure_worker_started() as worker:
+        yield rehearsing(worker, scenario)
 
 
 def render_request(
@@ -529,5 +571,19 @@ def worker_main() -> int:
     os._exit(status)
 
 
+def leave() -> None:
+    """Run the worker and leave without the interpreter's teardown, also after a SIGTERM.
+
+    A SIGTERM unwinds the worker (``finally`` blocks remove a temporary file);
+    what is left then is freeing matplotlib's caches, which the parent waits for.
+    """
+    try:
+        status = worker_main()
+    except SystemExit as exc:
+        status = exc.code if isinstance(exc.code, int) else 1
+    sys.stdout.flush()
+    os._exit(status)
+
+
 if __name__ == "__main__":
-    sys.exit(worker_main())
+    leave()

@@ -145,3 +145,22 @@ def test_the_forked_helper_reads_its_files_at_offsets_of_its_own(tmp_path):
         assert os.lseek(fd, 0, os.SEEK_CUR) == 10  # the helper's seek did not move it here
     finally:
         os.close(fd)
+
+
+def test_a_scenario_refused_after_the_worker_started_leaves_no_worker(tmp_path, monkeypatch):
+    """simulate starts the worker before reading the scenario; a bad one stops and reaps it."""
+    import fmu_ctrl.figure_worker as figure_worker
+    from fmu_ctrl.cli import main
+
+    started = []
+    real_start = figure_worker.start_figure_worker
+    monkeypatch.setattr(figure_worker, "start_figure_worker",
+                        lambda: started.append(real_start()) or started[-1])  # fmt: skip
+    document = json.loads(PAPER.read_text())
+    document["simulation"]["stop_time"] = -1.0
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps(document))
+    assert main(["simulate", str(bad), "--out", str(tmp_path / "out")]) == 2
+    assert len(started) == 1 and started[0] is not None
+    assert started[0].process.returncode == -signal.SIGKILL  # asked nothing: killed, reaped
+    assert not (tmp_path / "out").exists()

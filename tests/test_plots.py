@@ -101,3 +101,17 @@ def test_a_figure_drawn_on_a_used_sheet_is_the_figure_drawn_alone():
     for stem, labels in [*((s, stopped) for s in order), ("psi", finished)]:
         drawn = figure_files(data, labels, [0.2], dpi=20, sheet=sheet)[f"{stem}.png"]()
         assert drawn == alone[stem, labels.status], (stem, labels.status)
+
+
+def test_the_rehearsal_draws_every_figure_once_and_stops_between_two(monkeypatch):
+    import fmu_ctrl.plots as plots
+
+    drawn: list[str] = []
+    monkeypatch.setattr(plots, "rendered", lambda fig, fmt, dpi: drawn.append(fig._suptitle.get_text()))
+    columns = list(results(np.ones(5)).dtype.names)
+    rehearse(Sheet(), columns, 1.0, RunLabels("r"), ("png",), 20, lambda: False)
+    # Each figure once: those drawn first (REHEARSED) are not drawn again.
+    assert len(set(drawn)) == len(drawn) == len(FIGURE_STEMS), drawn
+    drawn.clear()
+    rehearse(Sheet(), columns, 1.0, RunLabels("r"), ("png",), 20, lambda: len(drawn) == 2)
+    assert len(drawn) == 2  # the results came: no third figure
