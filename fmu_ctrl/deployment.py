@@ -1,7 +1,7 @@
 """The deployment layer: what the paper's law needs to run on a sampled target.
 
 Pure math, no I/O and no python-control: the caller hands in the gain bound
-(``margin * K_max(h)`` from :mod:`fmu_ctrl.stability`, computed by the master).
+(``margin * K_max(h)``, computed by :mod:`fmu_ctrl.deployment_setup`).
 The layer wraps a :class:`~fmu_ctrl.controller.NussbaumPID` and, at every
 control step,
 

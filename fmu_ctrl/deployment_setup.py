@@ -3,9 +3,13 @@
 :mod:`fmu_ctrl.deployment` is pure math and takes the bound on K as a number;
 this module computes it, ``gain_guard_margin * K_max(h)`` with K_max(h) the
 upper edge of the sampled loop's stable gains at the smallest inertia of the
-design (:func:`fmu_ctrl.stability.sampled_stable_gains`, with the one-sample
-computation delay when ``simulation.one_sample_delay`` is on: the value
-``fmu-ctrl check-gains`` prints), and builds the layer the sampled loop steps.
+design, with the one-sample computation delay when ``simulation.one_sample_delay``
+is on: the value ``fmu-ctrl check-gains`` prints, and builds the layer the
+sampled loop steps.  It is found by the numpy twin of the review's scan
+(:func:`fmu_ctrl.gain_window.sampled_stable_gains`, held to python-control's
+:func:`fmu_ctrl.stability.sampled_stable_gains` by ``tests/test_gain_window.py``),
+so a deployed run does not import python-control (``scipy.signal`` and
+``scipy.stats`` with it: longer than the run itself).
 """
 
 import math
@@ -15,8 +19,9 @@ from fmu_ctrl.controller import NussbaumPID
 from fmu_ctrl.deployment import DeployedController, enforced_gain_bound
 from fmu_ctrl.design import scenario_inertia_range
 from fmu_ctrl.exceptions import SimulationError
+from fmu_ctrl.gain_window import sampled_stable_gains
 from fmu_ctrl.scenario import Scenario
-from fmu_ctrl.stability import linked_gains, sampled_stable_gains
+from fmu_ctrl.stability import linked_gains
 
 
 @cache

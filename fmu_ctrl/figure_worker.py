@@ -8,10 +8,10 @@ scenario is refused or writes no figures): while this process reads the
 scenario, loads scipy and runs, the worker imports matplotlib and, once
 :func:`rehearsing` has sent it the run's columns and time span, rehearses the
 figures on made-up data (fonts, mathtext, the time axis laid out once,
-:func:`fmu_ctrl.plots.rehearse`), on another core.  After the run the parent hands it the results and writes
-results.csv and the summary; meanwhile the worker forks once and the two
-processes take the figures from a shared queue (one byte per figure in a
-pipe), each writing its files atomically into the output directory and
+:func:`fmu_ctrl.plots.rehearse`), on another core.  After the run the parent
+hands it the results and writes results.csv and the summary; meanwhile the
+worker forks once and the two processes take the figures from a shared queue
+(one byte per figure in a pipe), each writing its files atomically into the output directory and
 reporting them.  The parent writes summary.json only when every figure is
 reported, so the promises of docs/reliability.md hold: a file with its final
 name is complete, summary.json comes last.

@@ -49,9 +49,11 @@ def test_validate_and_imports_leave_control_and_matplotlib_unloaded():
     assert proc.returncode == 0, proc.stderr
 
 
-@pytest.mark.parametrize("mode", ["continuous", "sampled"])
+@pytest.mark.parametrize("mode", ["continuous", "sampled", "deployed"])
 def test_simulate_never_imports_python_control_nor_matplotlib(tmp_path, mode):
-    doc = json.loads((ROOT / "scenarios" / "paper.json").read_text())
+    # deployed.json's gain guard needs K_max(h) before the run (fmu_ctrl.deployment_setup).
+    source = "deployed.json" if mode == "deployed" else "paper.json"
+    doc = json.loads((ROOT / "scenarios" / source).read_text())
     if mode == "sampled":  # the summary's window then has K_max(h) too
         doc["simulation"] = {"mode": "sampled", "period": 1e-3, "stop_time": 0.05,
                              "output_interval": 0.01}  # fmt: skip

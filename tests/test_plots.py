@@ -107,7 +107,11 @@ def test_the_rehearsal_draws_every_figure_once_and_stops_between_two(monkeypatch
     import fmu_ctrl.plots as plots
 
     drawn: list[str] = []
-    monkeypatch.setattr(plots, "rendered", lambda fig, fmt, dpi: drawn.append(fig._suptitle.get_text()))
+
+    def title_of(fig, fmt, dpi) -> None:
+        drawn.append(fig._suptitle.get_text())
+
+    monkeypatch.setattr(plots, "rendered", title_of)
     columns = list(results(np.ones(5)).dtype.names)
     rehearse(Sheet(), columns, 1.0, RunLabels("r"), ("png",), 20, lambda: False)
     # Each figure once: those drawn first (REHEARSED) are not drawn again.
