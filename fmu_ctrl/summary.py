@@ -21,7 +21,7 @@ from fmu_ctrl.recording import SimulationResult
 from fmu_ctrl.scenario import CO_SIMULATION, MODEL_EXCHANGE, Scenario
 
 #: Version of the layout of summary.json and results.csv (see CHANGELOG.md).
-FORMAT_VERSION = 2
+FORMAT_VERSION = 3
 #: Libraries whose versions can change a run's numbers.
 NUMERIC_LIBRARIES = ("numpy", "scipy", "fmpy")
 
@@ -86,6 +86,7 @@ def simulation_block(result: SimulationResult, scenario: Scenario) -> dict[str, 
             "atol": sim.atol,
             "max_step": sim.max_step,  # inf (unbounded) is written as null
         }
+        block["controller_implementation"] = result.controller_implementation
         return block
     block["period"] = sim.period
     block["controller_update"] = (

@@ -62,6 +62,7 @@ def test_continuous_summary_gives_the_ode_solver(tmp_path, plant_fmu_path):
     summary, _ = run(tmp_path, {"solver": "BDF"})
     block = summary["simulation"]
     assert block["solver"] == {"method": "BDF", "rtol": 1e-6, "atol": 1e-8, "max_step": None}
+    assert block["controller_implementation"] == "compiled"  # auto, with a C compiler here
     assert block["interface"] == "model_exchange"
     assert not {"period", "plant_step"} & set(block)
     assert set(summary["versions"]) >= {"fmu_ctrl", "python", "numpy", "scipy", "fmpy"}
@@ -124,3 +125,8 @@ def test_bad_figure_options_name_the_field(tmp_path, output, expected):
     with pytest.raises(ScenarioError) as info:
         load_scenario(scenario_with_output(tmp_path, output))
     assert expected in str(info.value)
+
+
+def test_continuous_summary_names_the_python_controller_when_asked(tmp_path, plant_fmu_path):
+    summary, _ = run(tmp_path, {"controller_implementation": "python"})
+    assert summary["simulation"]["controller_implementation"] == "python"
