@@ -17,7 +17,7 @@ from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import replace
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, TypeAlias
 
 from fmu_ctrl import __version__
 from fmu_ctrl.echo import quote_text
@@ -38,6 +38,10 @@ if TYPE_CHECKING:
     from fmu_ctrl.stability import GainReview
 
 
+#: What ``add_subparsers`` returns: where each sub-command is added.
+Commands: TypeAlias = "argparse._SubParsersAction[argparse.ArgumentParser]"
+
+
 def build_parser() -> argparse.ArgumentParser:
     """Return the argument parser with every sub-command."""
     parser = argparse.ArgumentParser(
@@ -46,7 +50,18 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"fmu-ctrl {__version__}")
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    add_simulate(commands)
+    add_inspect(commands)
+    add_check_gains(commands)
+    add_validate(commands)
+    add_sweep(commands)
+    add_build_plant(commands)
+    add_exports(commands)
+    return parser
 
+
+def add_simulate(commands: Commands) -> None:
+    """Add ``simulate``: run a scenario and write its results."""
     simulate = commands.add_parser("simulate", help="run a scenario and write its results")
     simulate.add_argument("scenario", type=Path, help="scenario JSON file")
     simulate.add_argument("--out", type=Path, help="output folder (default: the scenario's)")
@@ -65,10 +80,16 @@ def build_parser() -> argparse.ArgumentParser:
     add_limit_flags(simulate)
     simulate.set_defaults(handler=run_simulate)
 
+
+def add_inspect(commands: Commands) -> None:
+    """Add ``inspect``: an FMU's interface and a plant block for it."""
     inspect = commands.add_parser("inspect", help="show an FMU's interface and a plant block")
     inspect.add_argument("fmu", type=Path, help="FMU file")
     inspect.set_defaults(handler=run_inspect)
 
+
+def add_check_gains(commands: Commands) -> None:
+    """Add ``check-gains``: the design review of the gains."""
     check = commands.add_parser(
         "check-gains", help="design review of the gains (Hurwitz, gain window, sampled loop)"
     )
@@ -105,12 +126,18 @@ def build_parser() -> argparse.ArgumentParser:
     check.add_argument("--json", action="store_true", help="print the review as JSON")
     check.set_defaults(handler=run_check_gains)
 
+
+def add_validate(commands: Commands) -> None:
+    """Add ``validate``: check scenario files without running them."""
     validate = commands.add_parser("validate", help="check scenario files without running them")
     validate.add_argument("scenarios", type=Path, nargs="+", metavar="SCENARIO")
     validate.add_argument("--stop-time", type=positive_float, help="as for simulate [s]")
     add_limit_flags(validate)
     validate.set_defaults(handler=run_validate)
 
+
+def add_sweep(commands: Commands) -> None:
+    """Add ``sweep``: a sweep file's runs, in parallel."""
     sweep = commands.add_parser(
         "sweep", help="run a sweep file's runs in parallel (docs/sweeps.md)"
     )
@@ -130,6 +157,9 @@ def build_parser() -> argparse.ArgumentParser:
                        help="watchdog of an isolated run (default 60)")  # fmt: skip
     sweep.set_defaults(handler=run_sweep)
 
+
+def add_build_plant(commands: Commands) -> None:
+    """Add ``build-plant``: a built-in plant FMU written to a file."""
     from fmu_ctrl.arm_catalogue import BUILTIN_MODELS, MODEL_IDENTIFIER
 
     build = commands.add_parser("build-plant", help="build a built-in plant FMU")
@@ -140,6 +170,9 @@ def build_parser() -> argparse.ArgumentParser:
     )  # fmt: skip
     build.set_defaults(handler=run_build_plant)
 
+
+def add_exports(commands: Commands) -> None:
+    """Add ``export-controller`` and ``export-ssp``: the controller for other FMI tools."""
     export = commands.add_parser(
         "export-controller", help="write the scenario's controller as a co-simulation FMU"
     )
@@ -153,7 +186,6 @@ def build_parser() -> argparse.ArgumentParser:
     ssp.add_argument("scenario", type=Path, help="scenario JSON file")
     ssp.add_argument("-o", "--output", type=Path, required=True, help="SSP file to write")
     ssp.set_defaults(handler=run_export_ssp)
-    return parser
 
 
 #: Command-line flags that raise a resource bound: flag -> (limits key, help).
