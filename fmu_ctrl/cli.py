@@ -17,7 +17,7 @@ from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import replace
 from pathlib import Path
-from typing import TYPE_CHECKING, TypeAlias
+from typing import TYPE_CHECKING, Any, TypeAlias
 
 from fmu_ctrl import __version__
 from fmu_ctrl.echo import quote_text
@@ -204,15 +204,18 @@ def add_limit_flags(parser: argparse.ArgumentParser) -> None:
                             help=f"{meaning} (simulation.limits.{key})")  # fmt: skip
 
 
-def load_checked_scenario(path: Path, args: argparse.Namespace) -> "Scenario":
+def load_checked_scenario(
+    path: Path, args: argparse.Namespace, document: dict[str, Any] | None = None
+) -> "Scenario":
     """Load a scenario with the command line's overrides and check what the run can afford.
 
-    ``simulate`` and ``validate`` both come here, so they apply the same rules.
+    ``simulate`` and ``validate`` both come here, so they apply the same rules;
+    `document` is the file already read (:func:`fmu_ctrl.strict_json.read_scenario_document`).
     """
     from fmu_ctrl.bounds import check_bounds, with_raised_limits
-    from fmu_ctrl.scenario import load_scenario
+    from fmu_ctrl.scenario import checked_scenario, load_scenario
 
-    scenario = load_scenario(path)
+    scenario = load_scenario(path) if document is None else checked_scenario(document, path)
     raised = {key: getattr(args, key, None) for key, _ in LIMIT_FLAGS.values()}
     scenario = with_raised_limits(scenario, **raised)
     stop_field = "simulation.stop_time"
@@ -387,22 +390,46 @@ def run_simulate(args: argparse.Namespace) -> int:
     """
     from fmu_ctrl.figure_worker import figure_worker_started, rehearsing
     from fmu_ctrl.interrupts import RunSignals
+    from fmu_ctrl.strict_json import read_scenario_document
+
+    # The figure worker starts as soon as the file is parsed, before it is checked: its
+    # matplotlib loads while this process checks the scenario and loads the run's
+    # modules (it is stopped at once if the scenario is refused or writes no figures).
+    # An isolated run's child starts next, while the output folder is checked; it
+    # touches the FMU only once run() gives it the go.
+    with RunSignals(leaving_after_interrupt=True) as signals:
+        document = read_scenario_document(args.scenario)
+        with figure_worker_started(may_ask_for_figures(document)) as worker:
+            scenario = load_checked_scenario(args.scenario, args, document)
+            figures = rehearsing(worker, scenario)
+            status = run_and_write(args, scenario, signals, figures)
+    return EXIT_INTERRUPTED if signals.interrupted else status
+
+
+def may_ask_for_figures(document: dict[str, Any]) -> bool:
+    """Whether a scenario document, not yet checked, may ask for figures.
+
+    Only an explicit ``"figures": false`` says no: a peek so that the figure
+    worker can start before the check; the checked scenario decides
+    (:func:`fmu_ctrl.figure_worker.rehearsing` stops a worker it does not need).
+    """
+    output = document.get("output")
+    return not (isinstance(output, dict) and output.get("figures") is False)
+
+
+def run_and_write(
+    args: argparse.Namespace,
+    scenario: "Scenario",
+    signals: "RunSignals",
+    figures: "FigureWorker | None",
+) -> int:
+    """Run the checked scenario and write its results; return the exit status."""
     from fmu_ctrl.output_directory import OutputDirectory
 
-    # The figure worker starts first, before the scenario is read: its matplotlib loads
-    # while this process loads the scenario and the run's modules (it is stopped at
-    # once if the scenario turns out bad or writes no figures).  An isolated run's
-    # child starts next, while the output folder is checked; it touches the FMU only
-    # once run() gives it the go.
-    with RunSignals(leaving_after_interrupt=True) as signals, figure_worker_started() as worker:
-        scenario = load_checked_scenario(args.scenario, args)
-        figures = rehearsing(worker, scenario)
-        with run_function(args, scenario) as run:
-            with OutputDirectory(args.out or scenario.output.directory) as directory:
-                result = run_watched(run, scenario, signals, args.quiet)
-                status = write_and_report(result, scenario, directory, signals, args.quiet,
-                                          figures)  # fmt: skip
-    return EXIT_INTERRUPTED if signals.interrupted else status
+    with run_function(args, scenario) as run:
+        with OutputDirectory(args.out or scenario.output.directory) as directory:
+            result = run_watched(run, scenario, signals, args.quiet)
+            return write_and_report(result, scenario, directory, signals, args.quiet, figures)
 
 
 def run_watched(

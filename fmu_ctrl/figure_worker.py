@@ -253,18 +253,23 @@ def start_figure_worker() -> FigureWorker | None:
 
 
 @contextmanager
-def figure_worker_started() -> Iterator[FigureWorker | None]:
+def figure_worker_started(wanted: bool = True) -> Iterator[FigureWorker | None]:
     """Start a figure worker now, and stop and reap it on leaving; None if it cannot start.
 
-    ``simulate`` starts it before reading the scenario: matplotlib then loads
-    in the worker while this process loads the rest.  :func:`rehearsing`
-    gives it the scenario.
+    ``simulate`` starts it before checking the scenario: matplotlib then loads
+    in the worker while this process checks it and loads the rest.
+    :func:`rehearsing` gives it the scenario.
+
+    Parameters
+    ----------
+    wanted : bool
+        False: start nothing (yields None).
 
     Yields
     ------
     FigureWorker or None
     """
-    worker = start_figure_worker()
+    worker = start_figure_worker() if wanted else None
     try:
         yield worker
     finally:

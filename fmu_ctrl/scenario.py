@@ -237,8 +237,29 @@ def load_scenario(path: str | Path) -> Scenario:
     ScenarioError
         For a missing, unreadable or invalid file; the message names the field.
     """
+    return checked_scenario(read_scenario_document(Path(path)), path)
+
+
+def checked_scenario(document: dict[str, Any], path: str | Path) -> Scenario:
+    """Validate and convert a document read from `path` (:func:`read_scenario_document`).
+
+    Parameters
+    ----------
+    document : dict
+        The parsed file.
+    path : str or Path
+        Where it was read: relative paths in it are relative to its folder.
+
+    Returns
+    -------
+    Scenario
+
+    Raises
+    ------
+    ScenarioError
+        The message names the field.
+    """
     source = str(path)
-    document = read_scenario_document(Path(path))
     validate_document(document, source)
     return scenario_from_document(document, Path(path), source)
 

@@ -147,8 +147,8 @@ def test_the_forked_helper_reads_its_files_at_offsets_of_its_own(tmp_path):
         os.close(fd)
 
 
-def test_a_scenario_refused_after_the_worker_started_leaves_no_worker(tmp_path, monkeypatch):
-    """simulate starts the worker before reading the scenario; a bad one stops and reaps it."""
+def workers_started_by_simulate(tmp_path, monkeypatch, document: dict) -> tuple[int, list]:
+    """Run ``simulate`` on `document` (0.05 s); return its exit status and the workers started."""
     import fmu_ctrl.figure_worker as figure_worker
     from fmu_ctrl.cli import main
 
@@ -156,11 +156,26 @@ def test_a_scenario_refused_after_the_worker_started_leaves_no_worker(tmp_path, 
     real_start = figure_worker.start_figure_worker
     monkeypatch.setattr(figure_worker, "start_figure_worker",
                         lambda: started.append(real_start()) or started[-1])  # fmt: skip
+    path = tmp_path / "scenario.json"
+    path.write_text(json.dumps(document))
+    command = ["simulate", str(path), "--out", str(tmp_path / "out"), "--stop-time", "0.05"]
+    return main([*command, "--quiet"]), started
+
+
+def test_a_scenario_refused_after_the_worker_started_leaves_no_worker(tmp_path, monkeypatch):
+    """simulate starts the worker before checking the scenario; a bad one stops and reaps it."""
     document = json.loads(PAPER.read_text())
-    document["simulation"]["stop_time"] = -1.0
-    bad = tmp_path / "bad.json"
-    bad.write_text(json.dumps(document))
-    assert main(["simulate", str(bad), "--out", str(tmp_path / "out")]) == 2
+    document["controller"]["gamma"] = -1.0
+    status, started = workers_started_by_simulate(tmp_path, monkeypatch, document)
+    assert status == 2
     assert len(started) == 1 and started[0] is not None
     assert started[0].process.returncode == -signal.SIGKILL  # asked nothing: killed, reaped
     assert not (tmp_path / "out").exists()
+
+
+def test_a_scenario_without_figures_starts_no_worker(tmp_path, monkeypatch):
+    document = json.loads(PAPER.read_text())
+    document["output"] = {"figures": False}
+    status, started = workers_started_by_simulate(tmp_path, monkeypatch, document)
+    assert status == 0 and started == []
+    assert not [p for p in (tmp_path / "out").iterdir() if p.suffix == ".png"]
