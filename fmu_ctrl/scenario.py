@@ -221,21 +221,10 @@ def scenario_schema() -> dict[str, Any]:
 
 
 def load_scenario(path: str | Path) -> Scenario:
-    """Read, validate and convert a scenario file.
+    """Read, validate and convert the scenario file `path` (str or Path).
 
-    Parameters
-    ----------
-    path : str or Path
-        The JSON file.
-
-    Returns
-    -------
-    Scenario
-
-    Raises
-    ------
-    ScenarioError
-        For a missing, unreadable or invalid file; the message names the field.
+    :func:`checked_scenario` of the parsed file; a missing, unreadable or
+    invalid file is a :class:`~fmu_ctrl.exceptions.ScenarioError` naming the field.
     """
     return checked_scenario(read_scenario_document(Path(path)), path)
 
