@@ -20,6 +20,7 @@ scattered to every worker once (its path may not exist there).
 
 import contextlib
 import multiprocessing
+import os
 from collections.abc import Iterator
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
@@ -27,6 +28,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from fmu_ctrl.exceptions import InputError
+from fmu_ctrl.isolation import die_with_parent
 from fmu_ctrl.sweep_worker import RunOutcome, RunTask, one_line, run_task
 
 
@@ -35,12 +37,22 @@ def failed_outcome(task: RunTask, message: str) -> RunOutcome:
     return RunOutcome(task.run_id, {"status": "failed", "end_time": 0.0, "message": message}, 0.0)
 
 
-#: What a run imports, preloaded by the forkserver so each worker inherits it.
+#: What a run imports, preloaded by the forkserver so each worker inherits it; first
+#: the module that makes the server die with the client (fmu_ctrl/sweep_tether.py).
 WORKER_PRELOAD = [
-    "fmu_ctrl.sweep_worker", "fmu_ctrl.master", "fmu_ctrl.metrics", "fmu_ctrl.isolation",
-    "fmu_ctrl.plant", "fmu_ctrl.deployment_setup", "fmpy.model_description", "lxml.etree",
-    "scipy.integrate", "control",
+    "fmu_ctrl.sweep_tether", "fmu_ctrl.sweep_worker", "fmu_ctrl.master", "fmu_ctrl.metrics",
+    "fmu_ctrl.isolation", "fmu_ctrl.plant", "fmu_ctrl.deployment_setup",
+    "fmpy.model_description", "lxml.etree", "scipy.integrate", "control",
 ]  # fmt: skip
+
+
+def tether_to_parent() -> None:
+    """End this worker when its parent ends: the forkserver, or the client that spawned it.
+
+    The pool's initializer (see fmu_ctrl/sweep_tether.py): a worker whose client
+    was killed would otherwise wait on its task queue forever.
+    """
+    die_with_parent(os.getppid())
 
 
 def worker_context() -> multiprocessing.context.BaseContext:
@@ -67,7 +79,9 @@ class LocalExecutor:
         """Yield each task's outcome as it finishes."""
         pending = list(reversed(tasks))
         while pending:
-            self._pool = ProcessPoolExecutor(self.workers, mp_context=worker_context())
+            # Each worker dies with its parent (the forkserver, or this process if spawned).
+            self._pool = ProcessPoolExecutor(self.workers, mp_context=worker_context(),
+                                             initializer=tether_to_parent)  # fmt: skip
             in_flight: dict[Future, RunTask] = {}
             broken = False
             with self._pool, self._stopped_on_interrupt():
