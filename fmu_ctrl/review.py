@@ -260,9 +260,22 @@ def markdown_review(
     -------
     str
     """
-    p = review.polynomial
-    m_low, m_high = review.inertia_range
     out = [
+        *markdown_input_lines(request, review),
+        *markdown_polynomial_lines(review),
+        *markdown_linearised_lines(review),
+        *markdown_sampled_lines(review, figures),
+        *markdown_step_lines(review, figures),
+        *markdown_run_lines(review, sampled_run),
+        *markdown_check_lines(review),
+    ]
+    return "\n".join(out)
+
+
+def markdown_input_lines(request: DesignRequest, review: GainReview) -> list[str]:
+    """Return the title, the table of inputs and where each came from, and the gains' notes."""
+    m_low, m_high = review.inertia_range
+    return [
         f"# Design review: {request.name}",
         "",
         "| input | value | from |",
@@ -276,6 +289,13 @@ def markdown_review(
         "",
         *(f"{line}" for line in gains_lines(request)[1:]),
         "",
+    ]
+
+
+def markdown_polynomial_lines(review: GainReview) -> list[str]:
+    """Return section 1: the error polynomial and the table of its roots."""
+    p = review.polynomial
+    return [
         "## 1. Error polynomial",
         "",
         f"`{polynomial_text(p.coefficients)}`: Hurwitz **{'yes' if p.hurwitz else 'no'}**.",
@@ -287,12 +307,24 @@ def markdown_review(
             for r, z, w in zip(p.roots, p.damping, p.natural_frequency, strict=True)
         ),
         "",
+    ]
+
+
+def markdown_linearised_lines(review: GainReview) -> list[str]:
+    """Return section 2: the linearised closed loop per joint, as a code block."""
+    return [
         "## 2. Closed loop per joint, linearised",
         "",
         "Gravity and Coriolis dropped, effective gain K = (k_Δ + κ_Δ)·|N(ζ)|:",
         "",
         *(f"    {line}" for line in closed_loop_lines(review)),
         "",
+    ]
+
+
+def markdown_sampled_lines(review: GainReview, figures: dict[str, str]) -> list[str]:
+    """Return section 3: the sampled loop, the table of gain bounds and the pole map."""
+    out = [
         "## 3. Sampled controller",
         "",
         *(f"    {line}" for line in sampled_lines(review)),
@@ -310,22 +342,37 @@ def markdown_review(
             f"| window | [{number(k_lo)}, {number(k_hi)}] "
             f"| {'**empty**' if review.window_empty else 'not empty'} |",
         ]
-    out += ["", f"![pole map]({figures['poles']})" if "poles" in figures else "", ""]
-    out += ["## 4. Step response of the error filter", "", step_line(review) + ".", ""]
+    return [*out, "", f"![pole map]({figures['poles']})" if "poles" in figures else "", ""]
+
+
+def markdown_step_lines(review: GainReview, figures: dict[str, str]) -> list[str]:
+    """Return section 4: the error filter's step response and its figure when drawn."""
+    out = ["## 4. Step response of the error filter", "", step_line(review) + ".", ""]
     if "step" in figures:
         out += [f"![step response]({figures['step']})", ""]
+    return out
+
+
+def markdown_run_lines(review: GainReview, sampled_run: SampledRun | None) -> list[str]:
+    """Return sections 5 and 6: the recorded gain and the scenario run sampled, when present."""
+    out = []
     if review.recorded is not None:
         out += ["## 5. Recorded gain", "", *(f"{line}." for line in recorded_lines(review)), ""]
     if sampled_run is not None:
+        # Numbered after the recorded gain's section, or in its place without one.
         item = 5 if review.recorded is None else 6
         out += [f"## {item}. The scenario run sampled", ""]
         out += [*(f"- {line}" for line in sampled_run_lines(sampled_run)), ""]
-    out += ["## Checks", "", "| check | result |", "|---|---|"]
+    return out
+
+
+def markdown_check_lines(review: GainReview) -> list[str]:
+    """Return the table of checks and the verdict, ending with an empty line."""
+    out = ["## Checks", "", "| check | result |", "|---|---|"]
     out += [
         f"| {CHECK_LABELS[c.name]} | {'pass' if c.passed else '**FAIL**'} |" for c in review.checks
     ]
-    out += ["", f"**{'All checks pass.' if review.passed else 'A check failed.'}**", ""]
-    return "\n".join(out)
+    return [*out, "", f"**{'All checks pass.' if review.passed else 'A check failed.'}**", ""]
 
 
 def json_review(
@@ -343,65 +390,89 @@ def json_review(
     -------
     dict
     """
-    p = review.polynomial
-    g = review.gains
-
-    def finite(value: float | None) -> float | None:
-        return value if value is not None and math.isfinite(value) else None
-
-    sampled = None
-    if review.sampled is not None:
-        sampled = {
-            "period": review.period,
-            "one_sample_delay": review.delay,
-            "K_low": finite(review.sampled.k_min),
-            "K_max": finite(review.sampled.k_max),
-            "is_interval": review.sampled.is_interval,
-        }
     k_lo, k_hi = review.window
     return {
         "scenario": {"name": request.name, "content_hash": request.content_hash},
         "sources": dict(request.sources),
-        "gains": {
-            "k_p": g.k_p,
-            "k_i": g.k_i,
-            "k_d": g.k_d,
-            "gamma": g.gamma,
-            "linked": g.linked,
-        },  # fmt: skip
+        "gains": gains_json(review),
         "inertia_range": list(review.inertia_range),
-        "error_polynomial": {
-            "coefficients": list(p.coefficients),
-            "roots": [[r.real, r.imag] for r in p.roots],
-            "damping": [finite(z) for z in p.damping],
-            "natural_frequency": list(p.natural_frequency),
-            "hurwitz": p.hurwitz,
-        },
+        "error_polynomial": polynomial_json(review),
         "closed_loop": {
-            "K_min": finite(review.continuous.k_min),
+            "K_min": finite_or_none(review.continuous.k_min),
             "K_min_routh": review.k_min_routh,
         },
-        "sampled": sampled,
-        "window": {"K_min": finite(k_lo), "K_max": finite(k_hi), "empty": review.window_empty},
-        "step": None
-        if review.step is None
-        else {
-            "rise_time": review.step.rise_time,
-            "settling_time": review.step.settling_time,
-            "overshoot": review.step.overshoot,
+        "sampled": sampled_json(review),
+        "window": {
+            "K_min": finite_or_none(k_lo),
+            "K_max": finite_or_none(k_hi),
+            "empty": review.window_empty,
         },
-        "recorded_gain": None
-        if review.recorded is None
-        else {
-            "source": review.recorded.source,
-            "peak": review.recorded.peak,
-            "peak_time": review.recorded.peak_time,
-            "fraction_above_K_max": review.recorded.fraction_above,
-            "first_above_K_max": review.recorded.first_above,
-        },
+        "step": step_json(review),
+        "recorded_gain": recorded_json(review),
         "sampled_run": sampled_run_json(sampled_run),
         "checks": {c.name: c.passed for c in review.checks},
         "passed": review.passed,
+    }
+
+
+def finite_or_none(value: float | None) -> float | None:
+    """Return `value` when it is a finite number, else None (JSON has no infinity)."""
+    return value if value is not None and math.isfinite(value) else None
+
+
+def gains_json(review: GainReview) -> dict[str, Any]:
+    """Return the reviewed gains and whether they are linked, as a JSON-ready dict."""
+    g = review.gains
+    return {"k_p": g.k_p, "k_i": g.k_i, "k_d": g.k_d, "gamma": g.gamma, "linked": g.linked}
+
+
+def polynomial_json(review: GainReview) -> dict[str, Any]:
+    """Return the error polynomial, its roots as [re, im] and their damping, JSON-ready."""
+    p = review.polynomial
+    return {
+        "coefficients": list(p.coefficients),
+        "roots": [[r.real, r.imag] for r in p.roots],
+        "damping": [finite_or_none(z) for z in p.damping],
+        "natural_frequency": list(p.natural_frequency),
+        "hurwitz": p.hurwitz,
+    }
+
+
+def sampled_json(review: GainReview) -> dict[str, Any] | None:
+    """Return the sampled loop's gain bounds as a JSON-ready dict, None when continuous."""
+    if review.sampled is None:
+        return None
+    return {
+        "period": review.period,
+        "one_sample_delay": review.delay,
+        "K_low": finite_or_none(review.sampled.k_min),
+        "K_max": finite_or_none(review.sampled.k_max),
+        "is_interval": review.sampled.is_interval,
+    }
+
+
+def step_json(review: GainReview) -> dict[str, Any] | None:
+    """Return the error filter's step response as a JSON-ready dict, None when not Hurwitz."""
+    if review.step is None:
+        return None
+    return {
+        "rise_time": review.step.rise_time,
+        "settling_time": review.step.settling_time,
+        "overshoot": review.step.overshoot,
+    }
+
+
+def recorded_json(review: GainReview) -> dict[str, Any] | None:
+    """Return a run's recorded gain against K_max(h) as a JSON-ready dict, None without one."""
+    r = review.recorded
+    if r is None:
+        return None
+    return {
+        "source": r.source,
+        "peak": r.peak,
+        "peak_time": r.peak_time,
+        "fraction_above_K_max": r.fraction_above,
+        "first_above_K_max": r.first_above,
     }
 
 
