@@ -124,78 +124,109 @@ def variable_groups(scenario: Scenario) -> list[tuple[str, list[Variable]]]:
     -------
     list of (str, list of Variable)
     """
-    n = scenario.joints
-    joints = range(1, n + 1)
-    c = scenario.controller
-    g = c.gains
-    ref = scenario.reference
-    centres = RBFNetwork.evenly_spaced(c.rbf_nodes, c.rbf_span, c.rbf_width).centres.tolist()
+    return [
+        *input_groups(scenario.joints),
+        *output_groups(scenario.joints),
+        *controller_parameter_groups(scenario),
+        *reference_parameter_groups(scenario),
+        *deployment_groups(scenario),
+    ]
 
-    def per_joint(name: str, causality: str, what: str, values=None, declared=None):
-        values = values if values is not None else [0.0] * n
-        return [
-            Variable(f"{name}[{i}]", causality, f"{what}, joint {i}", values[i - 1], "Real",
-                     declared)
-            for i in joints
-        ]  # fmt: skip
 
-    def scalar(name: str, value: float, what: str, kind: str = "Real", declared=None,
-               maximum: int = 0):  # fmt: skip
-        return [Variable(name, "parameter", what, value, kind, declared, maximum)]
+def joint_variables(n: int, name: str, causality: str, what: str,
+                    values: list[float] | None = None,
+                    declared: str | None = None) -> list[Variable]:  # fmt: skip
+    """Return the Real variables ``name[1]`` .. ``name[n]``, one per joint, 0 unless `values`."""
+    values = values if values is not None else [0.0] * n
+    return [
+        Variable(f"{name}[{i}]", causality, f"{what}, joint {i}", values[i - 1], "Real", declared)
+        for i in range(1, n + 1)
+    ]
 
-    groups = [
-        ("VR_Q", per_joint("q", "input", "measured joint position", declared="Angle")),
-        ("VR_QD", per_joint("qd", "input", "measured joint velocity", declared="AngularVelocity")),
-        ("VR_Q_D_EXTERNAL", per_joint("q_d_external", "input",
-                                      "reference position when external_reference", None,
-                                      "Angle")),
-        ("VR_QD_D_EXTERNAL", per_joint("qd_d_external", "input",
-                                       "reference velocity when external_reference", None,
-                                       "AngularVelocity")),
+
+def parameter(name: str, value: float, what: str, kind: str = "Real",
+              declared: str | None = None, maximum: int = 0) -> list[Variable]:  # fmt: skip
+    """Return a one-variable group: the scalar parameter `name` starting at `value`."""
+    return [Variable(name, "parameter", what, value, kind, declared, maximum)]
+
+
+def input_groups(n: int) -> list[tuple[str, list[Variable]]]:
+    """Return the inputs: the measured joint state and the optional external reference."""
+    return [
+        ("VR_Q", joint_variables(n, "q", "input", "measured joint position", declared="Angle")),
+        ("VR_QD", joint_variables(n, "qd", "input", "measured joint velocity",
+                                  declared="AngularVelocity")),
+        ("VR_Q_D_EXTERNAL", joint_variables(n, "q_d_external", "input",
+                                            "reference position when external_reference", None,
+                                            "Angle")),
+        ("VR_QD_D_EXTERNAL", joint_variables(n, "qd_d_external", "input",
+                                             "reference velocity when external_reference", None,
+                                             "AngularVelocity")),
     ]  # fmt: skip
-    terms = [v for name, what, d in PER_JOINT_TERMS for v in per_joint(name, "output", what,
-                                                                        declared=d)]  # fmt: skip
+
+
+def output_groups(n: int) -> list[tuple[str, list[Variable]]]:
+    """Return the outputs: the recorded terms, then those of the deployment layer."""
+    terms = [
+        v
+        for name, what, d in PER_JOINT_TERMS
+        for v in joint_variables(n, name, "output", what, declared=d)
+    ]
     terms += [Variable(name, "output", what) for name, what in SCALAR_TERMS]
-    groups.append(("VR_Q_D", terms))
-    layer = per_joint("u_cmd", "output", "deployment layer: command before the limits")
-    layer += per_joint("u_at_limit", "output", "deployment layer: 1 where a limit acted")
+    layer = joint_variables(n, "u_cmd", "output", "deployment layer: command before the limits")
+    layer += joint_variables(n, "u_at_limit", "output", "deployment layer: 1 where a limit acted")
     layer += [
         Variable("guard_active", "output", "deployment layer: 1 when the gain guard acted"),
         Variable("K_applied", "output", "deployment layer: the gain the plant saw"),
     ]
-    groups.append(("VR_U_CMD", layer))
-    groups += [
-        ("VR_GAMMA", scalar("gamma", g.gamma, "linking parameter gamma")),
-        ("VR_K_DELTA", scalar("k_delta", g.k_delta, "constant derivative gain k_Delta")),
-        ("VR_ALPHA", scalar("alpha", g.alpha, "weight alpha of the NN term")),
-        ("VR_ADAPTATION_GAIN", scalar("adaptation_gain", g.adaptation_gain,
-                                      "adaptation gain Gamma of the psi_hat law")),
-        ("VR_SIGMA", scalar("sigma", g.sigma, "sigma-modification leakage")),
-        ("VR_INITIAL_ZETA", scalar("initial_zeta", c.initial_zeta, "zeta at the start")),
-        ("VR_NUSSBAUM", scalar("nussbaum", NUSSBAUM_NUMBERS[c.nussbaum],
-                               "Nussbaum function: 1 zeta2_cos, 2 exp_cos, 3 zeta_cos_sqrt",
-                               "Integer", maximum=len(NUSSBAUM_NUMBERS))),
-        ("VR_WIDTH", scalar("rbf_width", c.rbf_width, "common width of the RBF nodes")),
+    return [("VR_Q_D", terms), ("VR_U_CMD", layer)]
+
+
+def controller_parameter_groups(scenario: Scenario) -> list[tuple[str, list[Variable]]]:
+    """Return the parameters of the control law: gains, Nussbaum function, RBF network."""
+    c = scenario.controller
+    g = c.gains
+    centres = RBFNetwork.evenly_spaced(c.rbf_nodes, c.rbf_span, c.rbf_width).centres.tolist()
+    return [
+        ("VR_GAMMA", parameter("gamma", g.gamma, "linking parameter gamma")),
+        ("VR_K_DELTA", parameter("k_delta", g.k_delta, "constant derivative gain k_Delta")),
+        ("VR_ALPHA", parameter("alpha", g.alpha, "weight alpha of the NN term")),
+        ("VR_ADAPTATION_GAIN", parameter("adaptation_gain", g.adaptation_gain,
+                                         "adaptation gain Gamma of the psi_hat law")),
+        ("VR_SIGMA", parameter("sigma", g.sigma, "sigma-modification leakage")),
+        ("VR_INITIAL_ZETA", parameter("initial_zeta", c.initial_zeta, "zeta at the start")),
+        ("VR_NUSSBAUM", parameter("nussbaum", NUSSBAUM_NUMBERS[c.nussbaum],
+                                  "Nussbaum function: 1 zeta2_cos, 2 exp_cos, 3 zeta_cos_sqrt",
+                                  "Integer", maximum=len(NUSSBAUM_NUMBERS))),
+        ("VR_WIDTH", parameter("rbf_width", c.rbf_width, "common width of the RBF nodes")),
         ("VR_CENTRE", [Variable(f"rbf_centre[{j}]", "parameter", f"centre of RBF node {j}",
                                 value) for j, value in enumerate(centres, 1)]),
-        ("VR_AMPLITUDE", per_joint("amplitude", "parameter", "reference amplitude",
-                                   ref.amplitude.tolist(), "Angle")),
-        ("VR_OMEGA", per_joint("omega", "parameter", "reference angular frequency",
-                               ref.angular_frequency.tolist(), "AngularVelocity")),
-        ("VR_PHASE", per_joint("phase", "parameter", "reference phase",
-                               ref.phase.tolist(), "Angle")),
-        ("VR_OFFSET", per_joint("offset", "parameter", "reference offset",
-                                ref.offset.tolist(), "Angle")),
-        ("VR_PERIOD", scalar("period", scenario_period(scenario),
-                             "sample period h = the communication step size", declared="Time")),
-        ("VR_EXTERNAL_REFERENCE", scalar("external_reference", 0.0,
-                                         "take q_d, qd_d from the *_external inputs instead "
-                                         "of the built-in cosines", "Boolean")),
     ]  # fmt: skip
-    return groups + deployment_groups(scenario, per_joint, scalar)
 
 
-def deployment_groups(scenario: Scenario, per_joint, scalar) -> list[tuple[str, list[Variable]]]:
+def reference_parameter_groups(scenario: Scenario) -> list[tuple[str, list[Variable]]]:
+    """Return the parameters of the built-in reference cosines and the sample period."""
+    n = scenario.joints
+    ref = scenario.reference
+    return [
+        ("VR_AMPLITUDE", joint_variables(n, "amplitude", "parameter", "reference amplitude",
+                                         ref.amplitude.tolist(), "Angle")),
+        ("VR_OMEGA", joint_variables(n, "omega", "parameter", "reference angular frequency",
+                                     ref.angular_frequency.tolist(), "AngularVelocity")),
+        ("VR_PHASE", joint_variables(n, "phase", "parameter", "reference phase",
+                                     ref.phase.tolist(), "Angle")),
+        ("VR_OFFSET", joint_variables(n, "offset", "parameter", "reference offset",
+                                      ref.offset.tolist(), "Angle")),
+        ("VR_PERIOD", parameter("period", scenario_period(scenario),
+                                "sample period h = the communication step size",
+                                declared="Time")),
+        ("VR_EXTERNAL_REFERENCE", parameter("external_reference", 0.0,
+                                            "take q_d, qd_d from the *_external inputs instead "
+                                            "of the built-in cosines", "Boolean")),
+    ]  # fmt: skip
+
+
+def deployment_groups(scenario: Scenario) -> list[tuple[str, list[Variable]]]:
     """Return the deployment layer's parameters (docs/deployment.md), 0 for a bound not given.
 
     The defaults are the scenario's ``controller.deployment`` block (the layer is
@@ -207,41 +238,43 @@ def deployment_groups(scenario: Scenario, per_joint, scalar) -> list[tuple[str, 
     d = block if block is not None else Deployment()
     sampled = scenario.simulation.mode == "sampled"
     k_max = guard_gain_limit(scenario) if block is not None and sampled else None
-    c = deployment_parameters(d, math.inf, scenario.joints)
+    n = scenario.joints
+    c = deployment_parameters(d, math.inf, n)
 
     def optional(value: float | None) -> float:
         return 0.0 if value is None else float(value)
 
     return [
-        ("VR_DEPLOYMENT", scalar("deployment", float(block is not None),
-                                 "deployment layer on (docs/deployment.md)", "Boolean")),
-        ("VR_GAIN_GUARD_MARGIN", scalar("gain_guard_margin", optional(d.gain_guard_margin),
-                                        "gain guard: K <= margin k_max (0: none)")),
-        ("VR_K_MAX", scalar("k_max", optional(k_max), "K_max(h) of the sampled loop at the "
-                            "smallest inertia, for the guard (fmu-ctrl check-gains)")),
-        ("VR_GAIN_BOUND", scalar("gain_bound", optional(d.gain_bound),
-                                 "absolute bound on K (0: none)")),
-        ("VR_U_MAX", per_joint("u_max", "parameter", "command limit |u| (0: none)", c["u_max"])),
-        ("VR_RATE_MAX", per_joint("rate_max", "parameter", "command rate limit per second "
-                                  "(0: none)", c["rate_max"])),
-        ("VR_ANTI_WINDUP", scalar("anti_windup", c["anti_windup"],
-                                  "anti-windup: 1 none, 2 conditional, 3 freeze", "Integer",
-                                  maximum=len(ANTI_WINDUP_NUMBERS))),
-        ("VR_DISCRETIZATION", scalar("discretization", c["discretization"],
-                                     "discretisation: 1 euler, 2 exact", "Integer",
-                                     maximum=len(DISCRETIZATION_NUMBERS))),
-        ("VR_ZETA_LEAK", scalar("zeta_leak", c["zeta_leak"], "zeta leak sigma_zeta, 1/s")),
-        ("VR_ZETA_RATE_MAX", scalar("zeta_rate_max", c["zeta_rate_max"],
-                                    "bound on |d zeta/dt|, 1/s (0: none)")),
-        ("VR_ZETA_TORQUE_SCALE", scalar("zeta_torque_scale", c["zeta_torque_scale"],
-                                        "zeta torque scale U (0: none)")),
-        ("VR_ZETA_DEAD_ZONE", scalar("zeta_dead_zone", c["zeta_dead_zone"],
-                                     "zeta dead zone delta on |Psi| (0: none)")),
-        ("VR_FREEZE_RELEASE", scalar("freeze_release", c["freeze_release"],
-                                     "release the freeze when |Psi|^2 > r times its value "
-                                     "at the guard's onset (0: never)")),
-        ("VR_SOFT_START", scalar("soft_start", c["soft_start"], "command ramp time T_s, s "
-                                 "(0: none)", declared="Time")),
+        ("VR_DEPLOYMENT", parameter("deployment", float(block is not None),
+                                    "deployment layer on (docs/deployment.md)", "Boolean")),
+        ("VR_GAIN_GUARD_MARGIN", parameter("gain_guard_margin", optional(d.gain_guard_margin),
+                                           "gain guard: K <= margin k_max (0: none)")),
+        ("VR_K_MAX", parameter("k_max", optional(k_max), "K_max(h) of the sampled loop at the "
+                               "smallest inertia, for the guard (fmu-ctrl check-gains)")),
+        ("VR_GAIN_BOUND", parameter("gain_bound", optional(d.gain_bound),
+                                    "absolute bound on K (0: none)")),
+        ("VR_U_MAX", joint_variables(n, "u_max", "parameter", "command limit |u| (0: none)",
+                                     c["u_max"])),
+        ("VR_RATE_MAX", joint_variables(n, "rate_max", "parameter", "command rate limit per "
+                                        "second (0: none)", c["rate_max"])),
+        ("VR_ANTI_WINDUP", parameter("anti_windup", c["anti_windup"],
+                                     "anti-windup: 1 none, 2 conditional, 3 freeze", "Integer",
+                                     maximum=len(ANTI_WINDUP_NUMBERS))),
+        ("VR_DISCRETIZATION", parameter("discretization", c["discretization"],
+                                        "discretisation: 1 euler, 2 exact", "Integer",
+                                        maximum=len(DISCRETIZATION_NUMBERS))),
+        ("VR_ZETA_LEAK", parameter("zeta_leak", c["zeta_leak"], "zeta leak sigma_zeta, 1/s")),
+        ("VR_ZETA_RATE_MAX", parameter("zeta_rate_max", c["zeta_rate_max"],
+                                       "bound on |d zeta/dt|, 1/s (0: none)")),
+        ("VR_ZETA_TORQUE_SCALE", parameter("zeta_torque_scale", c["zeta_torque_scale"],
+                                           "zeta torque scale U (0: none)")),
+        ("VR_ZETA_DEAD_ZONE", parameter("zeta_dead_zone", c["zeta_dead_zone"],
+                                        "zeta dead zone delta on |Psi| (0: none)")),
+        ("VR_FREEZE_RELEASE", parameter("freeze_release", c["freeze_release"],
+                                        "release the freeze when |Psi|^2 > r times its value "
+                                        "at the guard's onset (0: never)")),
+        ("VR_SOFT_START", parameter("soft_start", c["soft_start"], "command ramp time T_s, s "
+                                    "(0: none)", declared="Time")),
     ]  # fmt: skip
 
 
@@ -279,6 +312,22 @@ def _xml_without_guid(scenario: Scenario, guid: str) -> str:
             "numberOfEventIndicators": "0",
         },
     )
+    # The order of the elements is the one the FMI 2.0 schema prescribes.
+    _co_simulation_element(root)
+    unit_and_type_definitions(root)
+    _log_categories_element(root)
+    period = scenario_period(scenario)
+    ET.SubElement(root, "DefaultExperiment", {
+        "startTime": "0", "stopTime": xml_number(scenario.simulation.stop_time),
+        "stepSize": xml_number(period)})  # fmt: skip
+    _model_variables_element(root, all_variables)
+    _model_structure_element(root, all_variables)
+    ET.indent(root, space="  ")
+    return '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="unicode") + "\n"
+
+
+def _co_simulation_element(root: ET.Element) -> ET.Element:
+    """Return the ``CoSimulation`` element added to `root`: capabilities and C sources."""
     cs = ET.SubElement(
         root,
         "CoSimulation",
@@ -301,16 +350,21 @@ def _xml_without_guid(scenario: Scenario, guid: str) -> str:
     for name in sorted(n for n in names if n.endswith(".c")):
         ET.SubElement(files, "File", {"name": name})
     ET.SubElement(files, "File", {"name": "controller_description.c"})
-    unit_and_type_definitions(root)
+    return cs
+
+
+def _log_categories_element(root: ET.Element) -> ET.Element:
+    """Return the ``LogCategories`` element added to `root`."""
     categories = ET.SubElement(root, "LogCategories")
     ET.SubElement(categories, "Category", {"name": "logStatusError",
                                            "description": "Errors (always logged)"})  # fmt: skip
     ET.SubElement(categories, "Category", {"name": "logCalls",
                                            "description": "Trace of every FMI call"})  # fmt: skip
-    period = scenario_period(scenario)
-    ET.SubElement(root, "DefaultExperiment", {
-        "startTime": "0", "stopTime": xml_number(scenario.simulation.stop_time),
-        "stepSize": xml_number(period)})  # fmt: skip
+    return categories
+
+
+def _model_variables_element(root: ET.Element, all_variables: list[Variable]) -> ET.Element:
+    """Return the ``ModelVariables`` element added to `root`, value reference = position."""
     model_variables = ET.SubElement(root, "ModelVariables")
     for vr, v in enumerate(all_variables):
         attributes = {"name": v.name, "valueReference": str(vr), "description": v.description,
@@ -324,14 +378,18 @@ def _xml_without_guid(scenario: Scenario, guid: str) -> str:
         if v.type == "Integer":
             typed |= {"min": "1", "max": str(v.maximum)}
         ET.SubElement(element, v.type, typed)
+    return model_variables
+
+
+def _model_structure_element(root: ET.Element, all_variables: list[Variable]) -> ET.Element:
+    """Return the ``ModelStructure`` element added to `root`: every output, no dependency."""
     structure = ET.SubElement(root, "ModelStructure")
     outputs = ET.SubElement(structure, "Outputs")
     for vr, v in enumerate(all_variables):
         if v.causality == "output":
             # Sampled: no output depends on an input of the same instant.
             ET.SubElement(outputs, "Unknown", {"index": str(vr + 1), "dependencies": ""})
-    ET.indent(root, space="  ")
-    return '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="unicode") + "\n"
+    return structure
 
 
 def model_description_xml(scenario: Scenario) -> str:
