@@ -9,7 +9,7 @@ here, and summary.json waits for its last file.
 
 import io
 import json
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from functools import partial
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -132,6 +132,32 @@ def write_outputs(
     """
     from fmu_ctrl.figure_worker import FigureFailed
 
+    writers, figures = file_writers(result, scenario, directory, late_interrupt, figure_worker)
+    written: list[Path] = []
+    try:
+        directory.remove_previous(keep=set(writers))
+        if figures is not None:
+            figures.start()  # the worker draws while results.csv is written here
+        # Appended one by one, so a failure part-way still reports the files before it.
+        for path in files_written(directory, writers):
+            written.append(path)
+    except FigureFailed as exc:  # the worker could not write one: say what it did write
+        kept = written + [directory.path / n for n in figures.delivered() if n not in
+                          {p.name for p in written}]  # fmt: skip
+        raise failure(directory, exc.name, exc.reason, kept) from None
+    except OSError as exc:
+        raise write_failure(exc, directory, written) from None
+    return written
+
+
+def file_writers(
+    result: SimulationResult,
+    scenario: Scenario,
+    directory: OutputDirectory,
+    late_interrupt: Callable[[], bool] | None,
+    figure_worker: "FigureWorker | None",
+) -> tuple[dict[str, Callable[[Path], None]], "FigureFiles | None"]:
+    """Return the writer of each file the scenario asks for, in writing order, and the figures."""
     summary = summary_document(result, scenario)
     writers: dict[str, Callable[[Path], None]] = {}
     if scenario.output.csv:
@@ -145,27 +171,22 @@ def write_outputs(
         writers["summary.json"] = lambda path: atomic_write_bytes(
             path, summary_json(summary, late_interrupt)
         )
-    written: list[Path] = []
-    try:
-        directory.remove_previous(keep=set(writers))
-        if figures is not None:
-            figures.start()  # the worker draws while results.csv is written here
-        for name, write in writers.items():
-            if name == "summary.json":  # the manifest first: it must list the summary too
-                record = directory.record([p.name for p in written] + [name])
-                atomic_write_bytes(directory.path / MANIFEST_NAME, record)
-            write(directory.path / name)
-            written.append(directory.path / name)
-        if "summary.json" not in writers:
-            record = directory.record([p.name for p in written])
-            atomic_write_bytes(directory.path / MANIFEST_NAME, record)
-    except FigureFailed as exc:  # the worker could not write one: say what it did write
-        kept = written + [directory.path / n for n in figures.delivered() if n not in
-                          {p.name for p in written}]  # fmt: skip
-        raise failure(directory, exc.name, exc.reason, kept) from None
-    except OSError as exc:
-        raise write_failure(exc, directory, written) from None
-    return written
+    return writers, figures
+
+
+def files_written(
+    directory: OutputDirectory, writers: dict[str, Callable[[Path], None]]
+) -> Iterator[Path]:
+    """Write the files in order and yield each once in place; the manifest lists them all."""
+    names: list[str] = []
+    for name, write in writers.items():
+        if name == "summary.json":  # the manifest first: it must list the summary too
+            atomic_write_bytes(directory.path / MANIFEST_NAME, directory.record([*names, name]))
+        write(directory.path / name)
+        names.append(name)
+        yield directory.path / name
+    if "summary.json" not in writers:
+        atomic_write_bytes(directory.path / MANIFEST_NAME, directory.record(names))
 
 
 def summary_json(summary: dict[str, Any], late_interrupt: Callable[[], bool] | None) -> bytes:
