@@ -60,6 +60,7 @@ import tempfile
 import threading
 import time
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from types import MappingProxyType
 from typing import Any
@@ -335,6 +336,32 @@ def child_main(
         return
     go.close()
 
+    report_time = time_reporter(sender)
+    forward_warnings(sender)
+    try:
+        with heartbeat(scenario.simulation.limits.max_wall_time, calls):
+            result = simulate(
+                scenario, report_time, on_row=lambda row: sender.send(("row", row)), fmu=fmu
+            )
+    except Exception as exc:  # noqa: BLE001 - fmu-ctrl's errors, bugs, loader failures alike
+        sender.send(error_message(exc))
+    else:
+        # The parent holds every row already: the result travels without them.
+        sender.send(("result", replace(result, data=result.data[:0])))
+    sender.close()
+    flush_c_streams()
+
+
+def error_message(exc: Exception) -> tuple[str, bool, str]:
+    """Return the ``error`` message of a failed run: whether it is an input error, one line."""
+    if isinstance(exc, FmuCtrlError):
+        return ("error", isinstance(exc, InputError), str(exc))
+    # A bug or a loader failure: one line, not a traceback.
+    return ("error", False, one_line(f"{type(exc).__name__}: {exc}"))
+
+
+def time_reporter(sender: multiprocessing.connection.Connection) -> Callable[[float], None]:
+    """Return the run's time callback: it sends each new time to the parent, a repeat not."""
     last = [-math.inf]
 
     def report_time(t: float) -> None:
@@ -342,6 +369,11 @@ def child_main(
             last[0] = t
             sender.send(("time", t))
 
+    return report_time
+
+
+def forward_warnings(sender: multiprocessing.connection.Connection) -> None:
+    """Send fmu-ctrl's warnings to the parent from now on; others go to the handler in place."""
     # fmu-ctrl's warnings (a suspicious mapping at the start) are the parent's to print.
     warnings.simplefilter("always", FmuCtrlWarning)
     default = warnings.showwarning
@@ -353,20 +385,6 @@ def child_main(
             default(message, category, *rest)
 
     warnings.showwarning = forward
-    try:
-        with heartbeat(scenario.simulation.limits.max_wall_time, calls):
-            result = simulate(
-                scenario, report_time, on_row=lambda row: sender.send(("row", row)), fmu=fmu
-            )
-    except FmuCtrlError as exc:
-        sender.send(("error", isinstance(exc, InputError), str(exc)))
-    except Exception as exc:  # noqa: BLE001 - a bug or a loader failure: one line, not a traceback
-        sender.send(("error", False, one_line(f"{type(exc).__name__}: {exc}")))
-    else:
-        # The parent holds every row already: the result travels without them.
-        sender.send(("result", replace(result, data=result.data[:0])))
-    sender.close()
-    flush_c_streams()
 
 
 def fresh_fault_handler() -> None:
