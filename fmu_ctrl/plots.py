@@ -39,8 +39,10 @@ STABLE_METADATA = {
 #: The figures of a run, by file stem, in the order they are written.
 FIGURE_STEMS = ("positions", "velocities", "tracking_error", "psi", "nn_weights", "control",
                 "nussbaum")  # fmt: skip
-#: The figures :func:`rehearse` draws first: one per layout, between them log and
-#: symlog axes, a legend, the stop marker's text and most of the mathtext.
+#: The figures :func:`rehearse` draws: one per layout, between them log and symlog
+#: axes, a legend, the stop marker's text and most of the mathtext.  Not all seven:
+#: the rest warms little more, and a rehearsal still drawing when the run ends
+#: delays the run's figures by up to one figure (measured: docs/performance.md).
 REHEARSED = ("psi", "tracking_error")
 #: zlib level of PNG files: 1 costs a fifth of the default 6 for files about 10 % larger.
 PNG_COMPRESS_LEVEL = 1
@@ -441,9 +443,9 @@ def rehearse(
     mathtext parser built, the file writers loaded, the sheet's layouts made
     (panels, ticks) and, on their renderers, the strings the run's figures
     share with these laid out (labels, legend entries, the time axis).  One
-    figure of each layout first (:data:`REHEARSED`), which is most of that,
-    then the others (each figure's own strings); returns early, between two
-    figures, once `stop()` says the results have come.
+    figure of each layout (:data:`REHEARSED`), which is most of that for a
+    fraction of drawing them all; returns early, between two figures, once
+    `stop()` says the results have come.
 
     Parameters
     ----------
@@ -459,7 +461,7 @@ def rehearse(
     stop : callable
     """
     drawings = run_figures(rehearsal_data(columns, stop_time), labels, [])
-    for stem in dict.fromkeys((*REHEARSED, *FIGURE_STEMS)):
+    for stem in REHEARSED:
         if stop():
             return
         fig = sheet.show(drawings[stem])

@@ -103,7 +103,7 @@ def test_a_figure_drawn_on_a_used_sheet_is_the_figure_drawn_alone():
         assert drawn == alone[stem, labels.status], (stem, labels.status)
 
 
-def test_the_rehearsal_draws_every_figure_once_and_stops_between_two(monkeypatch):
+def test_the_rehearsal_draws_one_figure_per_layout_and_stops_between_two(monkeypatch):
     import fmu_ctrl.plots as plots
 
     drawn: list[str] = []
@@ -114,8 +114,7 @@ def test_the_rehearsal_draws_every_figure_once_and_stops_between_two(monkeypatch
     monkeypatch.setattr(plots, "rendered", title_of)
     columns = list(results(np.ones(5)).dtype.names)
     rehearse(Sheet(), columns, 1.0, RunLabels("r"), ("png",), 20, lambda: False)
-    # Each figure once: those drawn first (REHEARSED) are not drawn again.
-    assert len(set(drawn)) == len(drawn) == len(FIGURE_STEMS), drawn
+    assert len(set(drawn)) == len(drawn) == len(plots.REHEARSED), drawn
     drawn.clear()
-    rehearse(Sheet(), columns, 1.0, RunLabels("r"), ("png",), 20, lambda: len(drawn) == 2)
-    assert len(drawn) == 2  # the results came: no third figure
+    rehearse(Sheet(), columns, 1.0, RunLabels("r"), ("png",), 20, lambda: len(drawn) == 1)
+    assert len(drawn) == 1  # the results came: no second figure
