@@ -44,7 +44,6 @@ daemon the FMU forked goes too), and dies with the parent (Linux
 
 import copyreg
 import ctypes
-import ctypes.util
 import math
 import multiprocessing
 import multiprocessing.connection
@@ -73,6 +72,7 @@ from fmu_ctrl.interrupts import (
     register_process_group,
     register_temp_dir,
 )
+from fmu_ctrl.parent_death import die_with_parent
 from fmu_ctrl.preflight import ResolvedFmu, resolve_fmu
 from fmu_ctrl.recording import ColumnLayout, SimulationResult, rows_to_array
 from fmu_ctrl.scenario import Scenario
@@ -89,9 +89,6 @@ STARTUP_TIMEOUT = 300.0
 
 #: Largest message the parent accepts from the child (rows and the final result are far smaller).
 MAX_MESSAGE_BYTES = 64 * 1024 * 1024
-
-#: Linux prctl option: a signal the kernel sends to this process when its parent dies.
-PR_SET_PDEATHSIG = 1
 
 
 def read_only_mapping(items: dict[str, Any]) -> MappingProxyType:
@@ -415,24 +412,6 @@ def one_line(text: str) -> str:
     from fmu_ctrl.echo import quote_text
 
     return quote_text(text)
-
-
-def die_with_parent(parent: int) -> None:
-    """Make this process end when `parent` ends (kill -9 of fmu-ctrl included)."""
-    if sys.platform.startswith("linux"):
-        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
-        libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
-    else:
-        threading.Thread(target=watch_parent, args=(parent,), daemon=True).start()
-    if os.getppid() != parent:  # the parent died before the request took effect
-        os._exit(1)
-
-
-def watch_parent(parent: int) -> None:
-    """Thread body where there is no PR_SET_PDEATHSIG: exit once the parent is gone."""
-    while os.getppid() == parent:
-        time.sleep(0.5)
-    os._exit(1)
 
 
 def watch(

@@ -28,7 +28,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from fmu_ctrl.exceptions import InputError
-from fmu_ctrl.isolation import die_with_parent
+from fmu_ctrl.parent_death import die_with_parent, has_ended
 from fmu_ctrl.sweep_worker import RunOutcome, RunTask, one_line, run_task
 
 
@@ -46,13 +46,21 @@ WORKER_PRELOAD = [
 ]  # fmt: skip
 
 
-def tether_to_parent() -> None:
-    """End this worker when its parent ends: the forkserver, or the client that spawned it.
+def tether_to_parent(client: int) -> None:
+    """End this worker when its parent ends; at once if the sweep's `client` is gone already.
 
-    The pool's initializer (see fmu_ctrl/sweep_tether.py): a worker whose client
-    was killed would otherwise wait on its task queue forever.
+    The pool's initializer (see fmu_ctrl/sweep_tether.py).  The parent is the
+    forkserver (or the client, if spawned).  A client killed in the forkserver's
+    first moments, before the server could tie itself to it, may still have its
+    requests for workers queued on the server's socket: each worker started for
+    one finds the client gone and leaves, and the server, its liveness pipe then
+    closed, leaves after them.
     """
     die_with_parent(os.getppid())
+    # After the request, not before: a client killed from now on takes the server down,
+    # and the server this worker; one killed before is found ended here.
+    if has_ended(client):
+        os._exit(1)
 
 
 def worker_context() -> multiprocessing.context.BaseContext:
@@ -81,7 +89,8 @@ class LocalExecutor:
         while pending:
             # Each worker dies with its parent (the forkserver, or this process if spawned).
             self._pool = ProcessPoolExecutor(self.workers, mp_context=worker_context(),
-                                             initializer=tether_to_parent)  # fmt: skip
+                                             initializer=tether_to_parent,
+                                             initargs=(os.getpid(),))  # fmt: skip
             in_flight: dict[Future, RunTask] = {}
             broken = False
             with self._pool, self._stopped_on_interrupt():

@@ -5,7 +5,7 @@ process is killed outright (``kill -9``, the out-of-memory killer): each
 worker it forked holds the write end of the server's liveness pipe and waits
 on its own task queue, which it holds both ends of, so none of them ever sees
 the client go.  On Linux, ``PR_SET_PDEATHSIG`` ties each to its parent
-instead (:func:`fmu_ctrl.isolation.die_with_parent`): the server to the
+instead (:func:`fmu_ctrl.parent_death.die_with_parent`): the server to the
 client, by this module, imported first among the server's preloads
 (:data:`fmu_ctrl.sweep_exec.WORKER_PRELOAD`, the one hook the forkserver
 offers), and each worker to the server, by the pool's initializer
@@ -19,8 +19,10 @@ imports it.
 
 import os
 
-from fmu_ctrl.isolation import die_with_parent
+from fmu_ctrl.parent_death import die_with_parent
 
-# In the forkserver the parent is the client.  Had it died already, the server
-# finds its liveness pipe closed and leaves by itself.
+# In the forkserver the parent is the client (this runs some 0.1 s after the server
+# started: parent_death is the standard library only).  Had the client died
+# already, each worker it asked for leaves at once (sweep_exec.tether_to_parent)
+# and the server, its liveness pipe then closed, after them.
 die_with_parent(os.getppid())

@@ -35,49 +35,69 @@ def test_a_crash_in_a_local_worker_fails_only_its_run(tmp_path, fault_fmu):
     assert "SIGSEGV" in by_fault["segfault"]["message"]
 
 
-def descendants(root: int) -> set[int]:
-    """The pids of every process below `root` now (from /proc)."""
-    parents = {}
+def processes() -> dict[int, tuple[int, bytes]]:
+    """Every process now (from /proc): pid -> (parent pid, command line)."""
+    found = {}
     for entry in Path("/proc").iterdir():
         if not entry.name.isdigit():
             continue
         try:
-            fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
-        except (OSError, IndexError):  # not a process, or gone meanwhile
+            parent = int((entry / "stat").read_text().rsplit(")", 1)[1].split()[1])
+            found[int(entry.name)] = (parent, (entry / "cmdline").read_bytes())
+        except (OSError, IndexError):  # gone meanwhile
             continue
-        parents[int(entry.name)] = int(fields[1])
-    found, frontier = set(), {root}
-    while frontier:
-        frontier = {pid for pid, parent in parents.items() if parent in frontier} - found
-        found |= frontier
     return found
 
 
-def alive(pids: set[int]) -> set[int]:
-    return {pid for pid in pids if Path(f"/proc/{pid}").exists()}
+def servers_of(client: int, table: dict[int, tuple[int, bytes]]) -> set[int]:
+    """The forkserver `client` started (a set of one, or empty before it starts)."""
+    return {pid for pid, (parent, line) in table.items()
+            if parent == client and b"multiprocessing.forkserver" in line}  # fmt: skip
+
+
+def workers_of(client: int, table: dict[int, tuple[int, bytes]]) -> set[int]:
+    """The sweep workers below `client`: processes its forkserver forked."""
+    servers = servers_of(client, table)
+    return {pid for pid, (parent, _) in table.items() if parent in servers}
+
+
+def session_of(leader: int) -> set[int]:
+    """The pids of the processes in `leader`'s process group now."""
+    found = set()
+    for pid in processes():
+        with contextlib.suppress(ProcessLookupError):
+            if os.getpgid(pid) == leader:
+                found.add(pid)
+    return found
 
 
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="PR_SET_PDEATHSIG is Linux's")
-def test_a_sweep_killed_outright_leaves_no_forkserver_nor_worker(tmp_path):
-    """kill -9 of `fmu-ctrl sweep`: its forkserver and workers follow (fmu_ctrl/sweep_tether.py)."""
+@pytest.mark.parametrize("when", ["workers running", "forkserver just started"])
+def test_a_sweep_killed_outright_leaves_no_forkserver_nor_worker(tmp_path, when):
+    """kill -9 of `fmu-ctrl sweep`: its forkserver and workers follow (fmu_ctrl/sweep_tether.py).
+
+    Also when killed before the server could tie itself to the client, with
+    requests for workers already queued on its socket.
+    """
     long_runs = small_sweep(tmp_path, set={"simulation.stop_time": 600.0})
     command = [sys.executable, "-m", "fmu_ctrl", "sweep", str(long_runs), "--out",
                str(tmp_path / "out"), "--quiet", "--workers", "2"]  # fmt: skip
     client = subprocess.Popen(command, start_new_session=True, stderr=subprocess.DEVNULL)
     try:
         deadline = time.monotonic() + 300
-        # Wait for the workers: grandchildren of the client (children of its forkserver).
-        while len(below := descendants(client.pid)) < 4 and time.monotonic() < deadline:
+        wanted = 2 if when == "workers running" else 0
+        while not (servers_of(client.pid, table := processes())
+                   and len(workers_of(client.pid, table)) >= wanted):  # fmt: skip
             assert client.poll() is None, "the sweep ended before its workers started"
-            time.sleep(0.1)
-        assert len(below) >= 4, below  # forkserver, resource tracker, two workers
+            assert time.monotonic() < deadline, f"not {when} within 300 s"
+            time.sleep(0.01)
         client.kill()
         client.wait()
-        deadline = time.monotonic() + 60  # PR_SET_PDEATHSIG acts at once; never without it
-        while alive(below) and time.monotonic() < deadline:
+        # PR_SET_PDEATHSIG acts at once; a server killed early first finishes its imports.
+        deadline = time.monotonic() + 60
+        while (left := session_of(client.pid)) and time.monotonic() < deadline:
             time.sleep(0.1)
-        left = [Path(f"/proc/{p}/cmdline").read_bytes()[:80] for p in alive(below)]
-        assert not left, left
+        assert not left, [processes().get(pid, (0, b""))[1][:80] for pid in left]
     finally:
         with contextlib.suppress(ProcessLookupError):
             os.killpg(client.pid, signal.SIGKILL)  # whatever is left of its session
