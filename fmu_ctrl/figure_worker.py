@@ -2,10 +2,10 @@
 
 Drawing the figures costs more than the rest of what ``simulate`` does after
 the run, and importing matplotlib nearly as much again.  So ``simulate``
-starts this worker (``python -m fmu_ctrl.figure_worker``) first, before it
-reads the scenario (:func:`figure_worker_started`; stopped at once if the
-scenario is refused or writes no figures): while this process reads the
-scenario, loads scipy and runs, the worker imports matplotlib and, once
+starts this worker (``python -m fmu_ctrl.figure_worker``) first, as soon as
+the scenario file is parsed and before it is checked (:func:`figure_worker_started`;
+stopped at once if the scenario is refused or writes no figures): while this
+process checks the scenario, loads scipy and runs, the worker imports matplotlib and, once
 :func:`rehearsing` has sent it the run's columns and time span, rehearses the
 figures on made-up data (fonts, mathtext, the time axis laid out once,
 :func:`fmu_ctrl.plots.rehearse`), on another core.  After the run the parent
