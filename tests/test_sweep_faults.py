@@ -93,8 +93,9 @@ def test_a_sweep_killed_outright_leaves_no_forkserver_nor_worker(tmp_path, when)
             time.sleep(0.01)
         client.kill()
         client.wait()
-        # PR_SET_PDEATHSIG acts at once; a server killed early first finishes its imports.
-        deadline = time.monotonic() + 60
+        # PR_SET_PDEATHSIG acts at once; a server killed early first finishes its imports
+        # (seconds, more on a loaded machine): a bound against a hang, not a timing.
+        deadline = time.monotonic() + 300
         while (left := session_of(client.pid)) and time.monotonic() < deadline:
             time.sleep(0.1)
         assert not left, [processes().get(pid, (0, b""))[1][:80] for pid in left]
