@@ -16,35 +16,9 @@ from pathlib import Path
 
 import pytest
 from conftest import ROOT, cli_env
+from processes import DEADLINE, processes_marked, wait_until
 
 from fmu_ctrl.interrupts import RunSignals, masked, signals_received
-
-DEADLINE = 120.0
-
-
-def wait_for(condition, proc: subprocess.Popen, what: str) -> None:
-    """Poll `condition` until it holds; fail if the process ends first or the deadline passes."""
-    deadline = time.monotonic() + DEADLINE
-    while not condition():
-        assert proc.poll() is None, f"ended before {what}: {proc.communicate()}"
-        assert time.monotonic() < deadline, f"no {what} within {DEADLINE} s"
-        time.sleep(0.01)
-
-
-def processes_marked(mark: str) -> list[int]:
-    """Return the live processes whose environment carries `mark` (children included)."""
-    found = []
-    for entry in Path("/proc").iterdir():
-        if not entry.name.isdigit():
-            continue
-        try:
-            if mark.encode() in (entry / "environ").read_bytes():
-                status = (entry / "status").read_text()
-                if "\nState:\tZ" not in status:
-                    found.append(int(entry.name))
-        except OSError:
-            continue
-    return found
 
 
 def start_run(tmp_path: Path, figures: bool, flags: list[str], stop_time: str):
@@ -92,7 +66,7 @@ def test_two_signals_mid_run_at_any_gap_leave_rows_and_an_interrupted_summary(
     """The second signal lands during the first one's clean-up (extraction folder, child)."""
     proc, out, scratch, mark = start_run(tmp_path, False, flags, "1000")
     try:
-        wait_for(lambda: any(scratch.rglob("*.so")), proc, "extracted FMU")
+        wait_until(lambda: any(scratch.rglob("*.so")), "extracted FMU", proc)
         proc.send_signal(signum)
         time.sleep(gap)
         proc.send_signal(signum)
@@ -110,7 +84,7 @@ def test_two_signals_while_figures_are_written_keep_every_file(tmp_path, plant_f
     """results.csv is on disk, the figures are being drawn: both signals are held back."""
     proc, out, scratch, mark = start_run(tmp_path, True, [], "2")
     try:
-        wait_for(lambda: (out / "results.csv").exists(), proc, "results.csv")
+        wait_until(lambda: (out / "results.csv").exists(), "results.csv", proc)
         proc.send_signal(signal.SIGINT)
         time.sleep(gap)
         proc.send_signal(signal.SIGTERM)
@@ -133,7 +107,7 @@ def test_a_third_signal_leaves_at_once_and_still_removes_temporary_folders(
 ):
     proc, out, scratch, mark = start_run(tmp_path, False, ["--isolate"], "1000")
     try:
-        wait_for(lambda: any(scratch.rglob("*.so")), proc, "extracted FMU")
+        wait_until(lambda: any(scratch.rglob("*.so")), "extracted FMU", proc)
         for _ in range(3):
             proc.send_signal(signal.SIGTERM)
         _, err = proc.communicate(timeout=DEADLINE)

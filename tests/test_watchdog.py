@@ -9,17 +9,14 @@ import os
 import signal
 import subprocess
 import sys
-import time
 import uuid
 from pathlib import Path
 
 from conftest import cli_env
+from processes import DEADLINE, processes_marked, wait_until
 from test_fault_fmus import fault_scenario, results
-from test_interrupts import processes_marked
 
 from fmu_ctrl.cli import main
-
-DEADLINE = 120.0
 
 
 def pid_alive(pid: int) -> bool:
@@ -28,13 +25,6 @@ def pid_alive(pid: int) -> bool:
         return "\nState:\tZ" not in Path(f"/proc/{pid}/status").read_text()
     except OSError:
         return False
-
-
-def wait_until(condition, what: str) -> None:
-    deadline = time.monotonic() + DEADLINE
-    while not condition():
-        assert time.monotonic() < deadline, f"not {what} within {DEADLINE} s"
-        time.sleep(0.02)
 
 
 def test_a_slow_but_healthy_co_simulation_fmu_outlives_a_short_timeout(tmp_path, fault_fmu, capsys):
