@@ -6,7 +6,7 @@ co-simulation at 0.2 ms, each into ``OUT_DIR/<name>`` (through the CLI, as a use
 would).  ``python benchmarks/compare_results.py compare BEFORE_DIR AFTER_DIR``
 prints, for each run, whether the two ``results.csv`` are byte-identical and their
 SHA-256.  It prints figures only; it asserts nothing (the lasting check is
-``tests/test_reference_results.py``).
+``tests/sim/test_reference_results.py``).
 """
 
 import argparse

@@ -37,7 +37,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 VENDOR_SCENARIO = ROOT / "scenarios" / "vendor_arm.json"
-VENDOR_SOURCE = ROOT / "tests" / "vendor" / "vendor_arm.py"
+VENDOR_SOURCE = ROOT / "tests" / "data" / "vendor" / "vendor_arm.py"
 
 
 def plant_block(plant: str, folder: Path) -> dict:

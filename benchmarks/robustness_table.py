@@ -5,7 +5,7 @@ off (the paper's law; with a limit, u plainly clipped: the layer with only
 ``u_max`` and ``anti_windup: "none"``) and on (``scenarios/deployed.json``'s
 layer with that cell's limit), 60 s of sampled co-simulation of the built-in
 arm through :func:`fmu_ctrl.sim.master.simulate`, two runs at a time in separate
-processes.  Then the pythonfmu vendor arm of ``tests/vendor/`` with kappa = -I at
+processes.  Then the pythonfmu vendor arm of ``tests/data/vendor/`` with kappa = -I at
 0.2 ms, layer on.  Writes the Markdown table between the markers of
 docs/deployment.md and prints it.
 
@@ -116,7 +116,7 @@ def row_figures(result, stop: float) -> dict:
 
 def vendor_scenario(directory: Path, stop: float) -> Path:
     """Build the pythonfmu vendor arm and write a kappa = -I, 0.2 ms, layer-on scenario for it."""
-    source = ROOT / "tests" / "vendor" / "vendor_arm.py"
+    source = ROOT / "tests" / "data" / "vendor" / "vendor_arm.py"
     env = {**os.environ, "PYTHONDONTWRITEBYTECODE": "1"}
     command = [sys.executable, "-m", "pythonfmu", "build", "-f", str(source), "-d", str(directory)]
     subprocess.run(command, check=True, capture_output=True, env=env)

@@ -1,6 +1,6 @@
 """Microseconds per 5 kHz co-simulation step of the tests' pythonfmu vendor arm.
 
-Builds ``tests/vendor/vendor_arm.py`` with pythonfmu into a temporary folder and
+Builds ``tests/data/vendor/vendor_arm.py`` with pythonfmu into a temporary folder and
 times set u, doStep(0.2 ms), get q through fmpy's FMU2Slave, in rounds.  A
 figure to read, not a test: a 20 s run at 5 kHz is 100 000 such steps.
 
@@ -18,7 +18,7 @@ from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 
 ROOT = Path(__file__).resolve().parent.parent
-SOURCE = ROOT / "tests" / "vendor" / "vendor_arm.py"
+SOURCE = ROOT / "tests" / "data" / "vendor" / "vendor_arm.py"
 INPUTS = ["arm.joint1.torque_cmd", "arm.joint2.torque_cmd"]
 ANGLES = ["arm.joint1.angle_deg", "arm.joint2.angle_deg"]
 

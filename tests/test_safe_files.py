@@ -13,7 +13,7 @@ import stat
 from pathlib import Path
 
 import pytest
-from conftest import PAPER, run_cli
+from helpers import PAPER, run_cli
 
 from fmu_ctrl.exceptions import InputError
 from fmu_ctrl.files import NotARegularFile, read_regular_file, replace_file

@@ -2,9 +2,9 @@
 
 The runs: ``scenarios/paper.json``, ``paper_kappa_neg.json``, ``three_link.json``
 and ``paper.json`` switched to sampled co-simulation at 0.2 ms.
-``tests/test_reference_results.py`` runs each for ``STOP_TIME`` seconds and
+``tests/sim/test_reference_results.py`` runs each for ``STOP_TIME`` seconds and
 compares every column, by name, with the file stored in
-``tests/reference_results/`` (every ``EVERY``-th row) to 1e-12.
+``tests/data/reference_results/`` (every ``EVERY``-th row) to 1e-12.
 
 ``python tools/reference_runs.py`` regenerates those files.  A change that alters
 the numbers on purpose regenerates them in the same commit and says why.
@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-STORED = ROOT / "tests" / "reference_results"
+STORED = ROOT / "tests" / "data" / "reference_results"
 RUNS = ("paper", "paper_kappa_neg", "three_link", "paper_sampled_cs")
 STOP_TIME = 2.0  #: seconds simulated by the stored runs (short: the test stays cheap)
 EVERY = 10  #: one stored row per EVERY output samples

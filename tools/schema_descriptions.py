@@ -8,7 +8,7 @@ so editors that read the schema show the documented meaning.  A new key is a
 schema entry (its type and range) plus a table row; then
 ``python tools/schema_descriptions.py --write``.  Without ``--write`` the tool
 checks: it exits 1 naming each key whose description differs from its row
-(``tests/test_scenario_doc.py`` runs it).
+(``tests/scenario/test_scenario_doc.py`` runs it).
 """
 
 import argparse
@@ -75,7 +75,7 @@ def property_nodes(
 ) -> list[tuple[str, dict[str, Any]]]:
     """Return (dotted key path, property schema) for every named key the schema accepts.
 
-    The walk of ``tests/test_scenario_doc.py``: properties, list items (``a[]``),
+    The walk of ``tests/scenario/test_scenario_doc.py``: properties, list items (``a[]``),
     ``$ref``, the combinators, and free-form names (``a.*``).
     """
     node = resolve(node, root)

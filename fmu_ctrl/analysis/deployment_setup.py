@@ -7,7 +7,7 @@ design, with the one-sample computation delay when ``simulation.one_sample_delay
 is on: the value ``fmu-ctrl check-gains`` prints, and builds the layer the
 sampled loop steps.  It is found by the numpy twin of the review's scan
 (:func:`fmu_ctrl.analysis.gain_window.sampled_stable_gains`, held to python-control's
-:func:`fmu_ctrl.review.stability.sampled_stable_gains` by ``tests/test_gain_window.py``),
+:func:`fmu_ctrl.review.stability.sampled_stable_gains` by ``tests/analysis/test_gain_window.py``),
 so a deployed run does not import python-control (``scipy.signal`` and
 ``scipy.stats`` with it: longer than the run itself).
 """

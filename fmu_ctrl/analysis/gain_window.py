@@ -4,7 +4,7 @@
 review's checker, ``check-gains``); importing python-control costs more than a
 whole run (it pulls in ``scipy.signal`` and ``scipy.stats``), so the summary of
 every ``simulate`` computes the same window here from the loop's closed forms
-(docs/theory.md §5), and ``tests/test_gain_window.py`` holds the two to each other.
+(docs/theory.md §5), and ``tests/analysis/test_gain_window.py`` holds the two to each other.
 
 - Continuous loop: the characteristic polynomial ``m s^3 + K s^2 + a1 K s + a0 K``
   is Hurwitz iff ``a1, a0 > 0`` and ``K > m a0 / a1`` (Routh), for every K above

@@ -7,7 +7,7 @@ wrappers cost as much as the FMU's arithmetic.  fmpy keeps the ctypes functions,
 types set, in the private dict ``_functions`` of the FMU object (fmpy 0.3.32,
 the range pinned in pyproject.toml); this module takes them from there and the
 loop checks the returned status itself.  If fmpy moves that attribute,
-:func:`raw_calls` raises (and ``tests/test_fast_path.py`` fails) rather than
+:func:`raw_calls` raises (and ``tests/sim/test_fast_path.py`` fails) rather than
 falling back silently.
 """
 

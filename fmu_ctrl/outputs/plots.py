@@ -345,7 +345,7 @@ class Sheet:
     keeps its Agg renderer, and with it matplotlib's caches of text metrics
     and parsed mathtext, while the size and resolution stay the same.  A
     figure drawn here has the pixels of the same figure drawn on a new Figure
-    (``tests/test_plots.py``).
+    (``tests/outputs/test_plots.py``).
     """
 
     def __init__(self) -> None:

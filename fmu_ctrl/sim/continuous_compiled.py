@@ -8,7 +8,7 @@ through its raw fmi2 functions (:mod:`fmu_ctrl.fmu.raw_fmi`) over buffers made
 once: the law reads q and q_dot where the FMU wrote its outputs and writes u
 where the FMU reads its inputs.  A right-hand side is six foreign calls and
 two array copies instead of some eighty Python-level operations; the
-solver sees the same numbers to rounding (``tests/test_continuous_compiled.py``
+solver sees the same numbers to rounding (``tests/sim/test_continuous_compiled.py``
 holds both to 1e-12).
 
 Taken, under ``simulation.controller_implementation`` ``"auto"`` or
