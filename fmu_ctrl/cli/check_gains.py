@@ -16,6 +16,7 @@ if TYPE_CHECKING:
     from fmu_ctrl.review.design import DesignRequest
     from fmu_ctrl.review.sampled_check import SampledRun
     from fmu_ctrl.review.stability import GainReview
+    from fmu_ctrl.review.sweep_review import Envelope
     from fmu_ctrl.scenario.scenario import Scenario
 
 
@@ -71,20 +72,13 @@ def add_parser(commands: Commands) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``fmu-ctrl check-gains``: exit 0 when every check passes, 1 when one fails."""
-    from fmu_ctrl.outputs.directory import os_reason
     from fmu_ctrl.review.design import design_request, recorded_gain_trace, with_direction_check
-    from fmu_ctrl.review.report import json_text, text_review, write_report
+    from fmu_ctrl.review.json_report import json_text
     from fmu_ctrl.review.sampled_check import with_sampled_run
     from fmu_ctrl.review.stability import review_gains
+    from fmu_ctrl.review.text_report import text_review
 
-    n = {flag: command_line_number(flag, getattr(args, flag[2:].replace("-", "_")))
-         for flag in CHECK_GAINS_NUMBERS}  # fmt: skip
-    unlinked = (n["--kp"], n["--ki"], n["--kd"])
-    if any(v is not None for v in unlinked) and not all(v is not None for v in unlinked):
-        raise InputError("--kp, --ki and --kd go together")
-    inertia = None
-    if args.inertia is not None:
-        inertia = tuple(command_line_number("--inertia", v) for v in args.inertia)
+    n, unlinked, inertia = command_line_gains(args)
     if args.report is not None:
         refuse_unsafe_target(args.report)  # before the review's work; the writer checks again
     envelope = None
@@ -121,22 +115,57 @@ def run(args: argparse.Namespace) -> int:
     if envelope is not None and not args.json:
         print(f"envelope        {envelope.tracking}/{envelope.runs} runs of the sweep track")
     if args.report is not None:
-        try:
-            written = write_report(request, review, args.report, run)
-        except NotARegularFile:
-            raise
-        except OSError as exc:
-            reason = os_reason(exc)
-            if isinstance(exc, FileExistsError | NotADirectoryError):
-                reason = "a parent is not a directory"
-            raise InputError(f"{args.report}: cannot write the report: {reason}") from None
-        if envelope is not None:
-            from fmu_ctrl.review.sweep_review import append_envelope
-
-            written = [*written[:-1], *append_envelope(args.report, args.sweep)]
-        if not args.json:
-            print(f"report          {', '.join(quote_text(str(p)) for p in written)}")
+        write_review_report(args, request, review, run, envelope)
     return EXIT_OK if review.passed else EXIT_FAILED
+
+
+def command_line_gains(
+    args: argparse.Namespace,
+) -> tuple[dict[str, float | None], tuple[float | None, ...], tuple[float | None, ...] | None]:
+    """Return the numbers given as flags, the unlinked gains and the inertia range (None: none).
+
+    Raises
+    ------
+    InputError
+        If a number does not parse or only some of --kp, --ki, --kd are given.
+    """
+    n = {flag: command_line_number(flag, getattr(args, flag[2:].replace("-", "_")))
+         for flag in CHECK_GAINS_NUMBERS}  # fmt: skip
+    unlinked = (n["--kp"], n["--ki"], n["--kd"])
+    if any(v is not None for v in unlinked) and not all(v is not None for v in unlinked):
+        raise InputError("--kp, --ki and --kd go together")
+    inertia = None
+    if args.inertia is not None:
+        inertia = tuple(command_line_number("--inertia", v) for v in args.inertia)
+    return n, unlinked, inertia
+
+
+def write_review_report(
+    args: argparse.Namespace,
+    request: "DesignRequest",
+    review: "GainReview",
+    run: "SampledRun | None",
+    envelope: "Envelope | None",
+) -> None:
+    """Write ``--report`` (and the sweep's envelope beside it); print what was written."""
+    from fmu_ctrl.outputs.directory import os_reason
+    from fmu_ctrl.review.markdown_report import write_report
+
+    try:
+        written = write_report(request, review, args.report, run)
+    except NotARegularFile:
+        raise
+    except OSError as exc:
+        reason = os_reason(exc)
+        if isinstance(exc, FileExistsError | NotADirectoryError):
+            reason = "a parent is not a directory"
+        raise InputError(f"{args.report}: cannot write the report: {reason}") from None
+    if envelope is not None:
+        from fmu_ctrl.review.sweep_review import append_envelope
+
+        written = [*written[:-1], *append_envelope(args.report, args.sweep)]
+    if not args.json:
+        print(f"report          {', '.join(quote_text(str(p)) for p in written)}")
 
 
 #: Largest results.csv that --k-eff reads, bytes (a file, not a device that never ends).

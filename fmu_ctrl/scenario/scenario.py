@@ -26,7 +26,7 @@ from typing import Any
 import jsonschema
 import numpy as np
 
-from fmu_ctrl.controllers.deployment import Deployment, deployment_from_document, deployment_problem
+from fmu_ctrl.controllers.deployment import Deployment
 from fmu_ctrl.controllers.noise import MeasurementNoise
 from fmu_ctrl.controllers.nussbaum import NUSSBAUM_FUNCTIONS
 from fmu_ctrl.controllers.nussbaum_pid import NussbaumPIDGains
@@ -40,6 +40,7 @@ from fmu_ctrl.scenario.baseline_config import (
     check_controller,
     controller_type,
 )
+from fmu_ctrl.scenario.deployment_config import deployment_from_document, deployment_problem
 from fmu_ctrl.scenario.strict_json import json_path, read_scenario_document
 from fmu_ctrl.scenario.switching_config import (
     SwitchingConfig,

@@ -12,7 +12,7 @@ import pytest
 from helpers import ROOT
 
 from fmu_ctrl.cli.main import main
-from fmu_ctrl.review.report import sampled_run_lines
+from fmu_ctrl.review.text_report import sampled_run_lines
 from fmu_ctrl.review.sampled_check import SampledRun, gain_guard_margin, gain_trace_verdict
 
 PAPER = ROOT / "scenarios" / "paper.json"
