@@ -19,7 +19,7 @@ demo: $(BIN)/.installed
 
 # pytest-xdist: one worker per core; --dist loadfile keeps a file's tests (and its
 # module-scoped fixtures, e.g. one simulation several tests read) on one worker.
-# tests/conftest.py collects the longest files first (LONGEST_FILES) so both
+# tests/conftest.py collects the longest files first (tests/data/durations.json) so both
 # workers stay busy to the end; the same command runs in CI (.ci/run).
 PYTEST_WORKERS ?= auto
 

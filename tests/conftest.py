@@ -5,6 +5,7 @@ The FMUs are built once per session (the built-in ones hash-cached in
 helpers (paths, running the CLI) are in the ``helpers`` package.
 """
 
+import json
 import uuid
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -99,29 +100,76 @@ def fault_fmu(tmp_path_factory) -> Callable[..., Path]:
     return make
 
 
-#: The files with the longest wall time (``pytest --durations``, docs/performance.md
-#: "Tests"), longest first.  pytest-xdist's ``--dist loadfile`` hands files out in
-#: collection order as workers free up, so starting with these and ending with the
-#: many short files keeps the workers busy until the end (the order of the tests
-#: inside a file, and what any test sees, is unchanged).
-LONGEST_FILES = (
-    "test_sweep_dask.py",
-    "test_vendor_fmu.py",
-    "test_simulate.py",
-    "test_interrupts.py",
-    "test_sweep_faults.py",
-    "test_sampled.py",
-    "test_run_outputs.py",
-    "test_ssp_libcosim.py",
-    "test_sweep.py",
-    "test_check_gains_cli.py",
-    "test_fault_fmus.py",
-    "test_watchdog.py",
-    "test_run_reliability.py",
-)
+#: Each test file's and each test's wall time from the last ``--store-durations`` run,
+#: seconds: the order of collection and the ``slow`` marker come from it, not from a
+#: hand-kept list.
+DURATIONS = Path(__file__).resolve().parent / "data" / "durations.json"
+#: A test at least this long (in the stored run) is marked ``slow``.
+SLOW_SECONDS = 1.0
+#: Module-level names that say a test module starts processes (the CLI, children, workers).
+SPAWNS = ("run_cli", "subprocess", "processes_marked", "Popen", "LocalCluster")
+#: Fixtures that compile C (the built-in and fault FMUs, the controller library).
+COMPILES = {"plant_fmu_path", "three_link_fmu_path", "builtin_fmu", "builtin_arm",
+            "two_link_arm", "fault_fmu", "paper_run"}  # fmt: skip
+
+
+def pytest_addoption(parser: pytest.Parser) -> None:
+    """Add ``--store-durations``: record this run's wall times for the next runs' order."""
+    parser.addoption(
+        "--store-durations", action="store_true",
+        help=f"write each test's and file's wall time to {DURATIONS.relative_to(Path.cwd())}",
+    )  # fmt: skip
+
+
+def stored_durations() -> dict[str, dict[str, float]]:
+    """Return the stored ``{"files": {path: s}, "tests": {nodeid: s}}`` (empty if none)."""
+    try:
+        stored = json.loads(DURATIONS.read_text())
+    except (OSError, ValueError):
+        return {"files": {}, "tests": {}}
+    return {"files": stored.get("files", {}), "tests": stored.get("tests", {})}
 
 
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
-    """Put the tests of :data:`LONGEST_FILES` first, in that order (a stable sort)."""
-    rank = {name: k for k, name in enumerate(LONGEST_FILES)}
-    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))
+    """Longest files first (pytest-xdist hands files out in this order), then the markers.
+
+    ``--dist loadfile`` gives each worker whole files as it frees up, so
+    starting with the longest and ending with the many short ones keeps both
+    workers busy until the end; the order inside a file is unchanged.
+    """
+    durations = stored_durations()
+    items.sort(key=lambda item: -durations["files"].get(file_id(item), 0.0))
+    for item in items:
+        if durations["tests"].get(item.nodeid, 0.0) >= SLOW_SECONDS:
+            item.add_marker(pytest.mark.slow)
+        module = vars(item.module) if item.module is not None else {}
+        if any(name in module for name in SPAWNS):
+            item.add_marker(pytest.mark.subprocess)
+        if "dask" in item.path.stem or "LocalCluster" in module:
+            item.add_marker(pytest.mark.dask)
+        if COMPILES & set(getattr(item, "fixturenames", ())):
+            item.add_marker(pytest.mark.needs_cc)
+
+
+def file_id(item: pytest.Item) -> str:
+    """Return the test file of `item` as its node id prefix (``tests/sim/test_sampled.py``)."""
+    return item.nodeid.split("::", 1)[0]
+
+
+_measured: dict[str, dict[str, float]] = {"files": {}, "tests": {}}
+
+
+def pytest_runtest_logreport(report: pytest.TestReport) -> None:
+    """Add up each test's setup, call and teardown time (in the xdist controller too)."""
+    tests, files = _measured["tests"], _measured["files"]
+    tests[report.nodeid] = tests.get(report.nodeid, 0.0) + report.duration
+    path = report.nodeid.split("::", 1)[0]
+    files[path] = files.get(path, 0.0) + report.duration
+
+
+def pytest_sessionfinish(session: pytest.Session) -> None:
+    """With ``--store-durations``, write the measured times (on the controller only)."""
+    if not session.config.getoption("--store-durations") or hasattr(session.config, "workerinput"):
+        return
+    rounded = {kind: {k: round(v, 3) for k, v in sorted(d.items())} for kind, d in _measured.items()}
+    DURATIONS.write_text(json.dumps(rounded, indent=1) + "\n")

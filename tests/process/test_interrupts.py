@@ -176,8 +176,9 @@ def test_an_interrupted_command_ignores_signals_while_the_interpreter_winds_down
     probe = (
         "import signal, sys\n"
         "import fmu_ctrl.cli.main as cli\n"
+        "import fmu_ctrl.cli.simulate as simulate\n"
         "for status in (0, 130):\n"
-        "    cli.run_simulate = lambda args, status=status: status\n"
+        "    simulate.run = lambda args, status=status: status\n"
         "    assert cli.main(['simulate', 'x.json']) == status\n"
         "    print(status, signal.getsignal(signal.SIGTERM) is signal.SIG_IGN,\n"
         "          signal.getsignal(signal.SIGINT) is signal.SIG_IGN)\n"
