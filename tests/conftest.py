@@ -171,5 +171,6 @@ def pytest_sessionfinish(session: pytest.Session) -> None:
     """With ``--store-durations``, write the measured times (on the controller only)."""
     if not session.config.getoption("--store-durations") or hasattr(session.config, "workerinput"):
         return
-    rounded = {kind: {k: round(v, 3) for k, v in sorted(d.items())} for kind, d in _measured.items()}
+    rounded = {kind: {k: round(v, 3) for k, v in sorted(times.items())}
+               for kind, times in _measured.items()}  # fmt: skip
     DURATIONS.write_text(json.dumps(rounded, indent=1) + "\n")

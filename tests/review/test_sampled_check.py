@@ -12,8 +12,8 @@ import pytest
 from helpers import ROOT
 
 from fmu_ctrl.cli.main import main
-from fmu_ctrl.review.text_report import sampled_run_lines
 from fmu_ctrl.review.sampled_check import SampledRun, gain_guard_margin, gain_trace_verdict
+from fmu_ctrl.review.text_report import sampled_run_lines
 
 PAPER = ROOT / "scenarios" / "paper.json"
 WINDOW = (1.5, 275.0)
