@@ -7,7 +7,7 @@
  */
 #include <math.h>
 
-#include "nussbaum_pid.h"
+#include "npid_law.h"
 
 #if defined(_WIN32)
 #define NPID_EXPORT __declspec(dllexport)
@@ -15,16 +15,6 @@
 #define NPID_EXPORT __attribute__((visibility("default")))
 #endif
 
-/* Mirrored by NpidLaw in fmu_ctrl/continuous_compiled.py. */
-typedef struct {
-    NpidParameters p;
-    const double *q, *qd;     /* measured positions and velocities, n each */
-    const double *measured;   /* every measured output, checked for finiteness */
-    int n_measured;
-    double *u_out;            /* the command, n */
-    double *terms;            /* NPID_TERMS(n) */
-    double *scratch;          /* 4 n + n_p */
-} NpidLaw;
 
 /*
  * Write u to s->u_out, d(xi)/dt to dxi and every recorded term to s->terms.
@@ -77,7 +67,7 @@ NPID_EXPORT void npid_law_jacobian(const NpidLaw *s, double t, const double *xi,
 {
     const NpidParameters *p = &s->p;
     const int n = p->joints, m = p->nodes, size = n + m + 1, cols = 2 * n + size;
-    const double *terms = s->terms, *phi = s->scratch + 4 * n, *psi_hat = xi + n;
+    const double *terms = s->terms, *phi = s->scratch + NPID_SCRATCH_PHI(n), *psi_hat = xi + n;
     const double *e = terms + NPID_T_E(n), *e_dot = terms + NPID_T_E_DOT(n);
     const double *psi = terms + NPID_T_PSI(n);
     const double gamma_sq = p->gamma * p->gamma, scale = -1.0 / (p->width * p->width);

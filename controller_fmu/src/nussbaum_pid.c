@@ -74,7 +74,7 @@ void npid_evaluate(const NpidParameters *p, const double *xi, const double *q, c
     const double *q_ref = terms + NPID_T_Q_REF(n), *qd_ref = terms + NPID_T_QD_REF(n);
     const double *psi_hat = xi + n;
     double *e = terms + NPID_T_E(n), *e_dot = terms + NPID_T_E_DOT(n), *psi = terms + NPID_T_PSI(n);
-    double *x = scratch, *phi = scratch + 4 * n;
+    double *x = scratch, *phi = scratch + NPID_SCRATCH_PHI(n);
     double two_gamma = 2.0 * p->gamma, gamma_sq = p->gamma * p->gamma;
     double weighted = 0.0, psi_sq = 0.0, norm_sq = 0.0;
     double kappa_delta, gain, n_zeta, factor, drive, rate;
@@ -89,7 +89,7 @@ void npid_evaluate(const NpidParameters *p, const double *xi, const double *q, c
         x[2 * n + i] = q[i];
         x[3 * n + i] = psi[i];
     }
-    rbf_activations(p, x, 4 * n, phi);
+    rbf_activations(p, x, NPID_SCRATCH_PHI(n), phi);
     for (j = 0; j < np; j++) {
         weighted += psi_hat[j] * phi[j];
     }

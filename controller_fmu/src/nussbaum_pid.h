@@ -43,6 +43,10 @@ typedef struct {
 #define NPID_T_PSI_HAT_NORM(n) (9 * (n) + 4)
 #define NPID_TERMS(n) (9 * (n) + 5)
 
+/* The scratch of npid_evaluate: the RBF input x (4 n), then the activations phi (n_p). */
+#define NPID_SCRATCH_PHI(n) (4 * (n))
+#define NPID_SCRATCH(n, nodes) (NPID_SCRATCH_PHI(n) + (nodes))
+
 /* zeta's drive: |Psi|^2, or max(0, |Psi|^2 - delta^2) with the dead zone delta. */
 double npid_zeta_drive(const NpidParameters *p, double psi_sq);
 
@@ -58,7 +62,7 @@ void npid_reference(const NpidParameters *p, double t, double *q_ref, double *qd
 /*
  * One evaluation: reads xi, q, qd and the references already in
  * terms[NPID_T_Q_REF], terms[NPID_T_QD_REF]; writes every other term (u
- * included) and d(xi)/dt.  scratch holds 4 n + n_p doubles.
+ * included) and d(xi)/dt.  scratch holds NPID_SCRATCH(n, n_p) doubles.
  */
 void npid_evaluate(const NpidParameters *p, const double *xi, const double *q, const double *qd,
                    double *terms, double *dxi, double *scratch);

@@ -24,14 +24,29 @@ from pathlib import Path
 
 from fmu_ctrl.builtin.build import build_platform, c_compiler
 from fmu_ctrl.builtin.c_sources import controller_sources, read_sources
+from fmu_ctrl.compiled.deployment import (
+    ANTI_WINDUP_NUMBERS,
+    DISCRETIZATION_NUMBERS,
+    NpidDeployment,
+    NpidDeploymentState,
+    deployment_parameters,
+)
+from fmu_ctrl.compiled.layout import (
+    Doubles,
+    Mirror,
+    check_layout,
+    constant_checks,
+    scratch_size,
+    terms_checks,
+    terms_size,
+)
 from fmu_ctrl.controllers.deployment import (
-    ANTI_WINDUP,
-    DISCRETIZATIONS,
     BoundCounts,
     Deployment,
     bounds_summary,
+    deployment_column_names,
 )
-from fmu_ctrl.controllers.nussbaum import NUSSBAUM_FUNCTIONS
+from fmu_ctrl.controllers.nussbaum import NUSSBAUM_FUNCTIONS, NUSSBAUM_REGISTRY
 from fmu_ctrl.controllers.nussbaum_pid import NussbaumPID
 from fmu_ctrl.controllers.reference import SinusoidReference
 from fmu_ctrl.exceptions import BuildError
@@ -40,7 +55,9 @@ from fmu_ctrl.exceptions import BuildError
 EQUATION_SOURCES = ("npid_deployment.c", "npid_deployment.h", "nussbaum_pid.c", "nussbaum_pid.h")
 SAMPLER_SOURCES = ("npid_sampler.c", "npid_sampler.h")
 #: The continuous-time law of continuous mode (fmu_ctrl/sim/continuous_compiled.py).
-LAW_SOURCES = ("npid_law.c",)
+LAW_SOURCES = ("npid_law.c", "npid_law.h")
+#: Whole chunks of the sampled loop (fmu_ctrl/compiled/loop.py).
+LOOP_SOURCES = ("npid_loop.c", "npid_loop.h")
 #: The sign-switching PID's equations and its sampler glue (fmu_ctrl/compiled/switching.py).
 SWITCHING_EQUATION_SOURCES = ("sign_switching.c", "sign_switching.h", "switching_deployment.c",
                               "switching_deployment.h")  # fmt: skip
@@ -49,19 +66,19 @@ SWITCHING_SAMPLER_SOURCES = ("ssw_sampler.c", "ssw_sampler.h")
 # No FMA contraction: the C products and sums must round as Python's do.
 CFLAGS = ("-std=c99", "-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-ffp-contract=off")
 
-#: Number of each Nussbaum function in the C code (the FMU's ``nussbaum`` parameter).
-NUSSBAUM_NUMBERS: dict[str, int] = {name: i + 1 for i, name in enumerate(NUSSBAUM_FUNCTIONS)}
+#: Number of each Nussbaum function in the C code (the FMU's ``nussbaum`` parameter): its
+#: place in the registry.
+NUSSBAUM_NUMBERS: dict[str, int] = {name: i + 1 for i, name in enumerate(NUSSBAUM_REGISTRY)}
 
-#: Numbers of the anti-windup schemes and discretisations in C (``NPID_AW_*``, ``NPID_EULER``).
-ANTI_WINDUP_NUMBERS: dict[str, int] = {"none": 1, "conditional": 2, "freeze": 3}
-DISCRETIZATION_NUMBERS: dict[str, int] = {"euler": 1, "exact": 2}
-assert set(ANTI_WINDUP_NUMBERS) == set(ANTI_WINDUP)
-assert set(DISCRETIZATION_NUMBERS) == set(DISCRETIZATIONS)
+#: Each of those numbers by the name of its C constant (checked against C: ``constant_checks``).
+C_CONSTANTS: dict[str, int] = {
+    **{NUSSBAUM_REGISTRY[name].c_name: i for name, i in NUSSBAUM_NUMBERS.items()},
+    **{f"NPID_AW_{name.upper()}": i for name, i in ANTI_WINDUP_NUMBERS.items()},
+    **{f"NPID_{name.upper()}": i for name, i in DISCRETIZATION_NUMBERS.items()},
+}
 
 #: Return codes of ``npid_sample``.
 OK, NONFINITE_MEASUREMENT, U_EXCEEDED, ZETA_EXCEEDED = 0, 1, 2, 3
-
-Doubles = POINTER(c_double)
 
 
 class NpidParameters(Structure):
@@ -84,81 +101,6 @@ class NpidParameters(Structure):
         ("offset", Doubles),
         ("zeta_dead_zone", c_double),
     ]
-
-
-class NpidDeployment(Structure):
-    """Mirror of ``NpidDeployment`` in ``npid_deployment.h`` (0 = a bound not given)."""
-
-    _fields_ = [
-        ("gain_bound", c_double),
-        ("u_max", Doubles),
-        ("rate_max", Doubles),
-        ("anti_windup", c_int),
-        ("discretization", c_int),
-        ("zeta_leak", c_double),
-        ("zeta_rate_max", c_double),
-        ("zeta_torque_scale", c_double),
-        ("zeta_dead_zone", c_double),
-        ("freeze_release", c_double),
-        ("soft_start", c_double),
-    ]
-
-
-class NpidDeploymentState(Structure):
-    """Mirror of ``NpidDeploymentState`` in ``npid_deployment.h``."""
-
-    _fields_ = [
-        ("u_last", Doubles),
-        ("e_last", Doubles),
-        ("has_e_last", c_int),
-        ("integrated", POINTER(c_int)),
-        ("guard_engaged", c_int),
-        ("psi_sq_at_guard", c_double),
-        ("u_cmd", Doubles),
-        ("at_limit", Doubles),
-        ("guard", c_double),
-        ("k_applied", c_double),
-        ("steps", c_long),
-        ("guard_steps", c_long),
-        ("saturated", POINTER(c_long)),
-        ("rate_limited", POINTER(c_long)),
-    ]
-
-
-def deployment_parameters(deployment: Deployment, gain_bound: float, joints: int) -> dict:
-    """Return the C layer's parameters of `deployment` (0 for a bound not given).
-
-    Parameters
-    ----------
-    deployment : Deployment
-    gain_bound : float
-        The enforced bound on K (``math.inf`` for none), as
-        :func:`fmu_ctrl.controllers.deployment.enforced_gain_bound` returns it.
-    joints : int
-
-    Returns
-    -------
-    dict
-        Field name of ``NpidDeployment`` -> value (per-joint limits as lists).
-    """
-    d = deployment
-
-    def given(value: float | None) -> float:
-        return 0.0 if value is None else float(value)
-
-    return {
-        "gain_bound": float(gain_bound),
-        "u_max": list(d.u_max) if d.u_max is not None else [0.0] * joints,
-        "rate_max": list(d.rate_max) if d.rate_max is not None else [0.0] * joints,
-        "anti_windup": ANTI_WINDUP_NUMBERS[d.anti_windup],
-        "discretization": DISCRETIZATION_NUMBERS[d.discretization],
-        "zeta_leak": float(d.zeta_leak),
-        "zeta_rate_max": given(d.zeta_rate_max),
-        "zeta_torque_scale": given(d.zeta_torque_scale),
-        "zeta_dead_zone": float(d.zeta_dead_zone),
-        "freeze_release": given(d.freeze_release),
-        "soft_start": float(d.soft_start),
-    }
 
 
 class NpidSampler(Structure):
@@ -190,7 +132,7 @@ def source_files() -> list[Path]:
     """Return the C files the shared library is built from, sorted by name."""
     src = controller_sources().src
     names = (*EQUATION_SOURCES, *SAMPLER_SOURCES, *LAW_SOURCES, *SWITCHING_EQUATION_SOURCES,
-             *SWITCHING_SAMPLER_SOURCES)  # fmt: skip
+             *SWITCHING_SAMPLER_SOURCES, *LOOP_SOURCES)  # fmt: skip
     return sorted(src / name for name in names)
 
 
@@ -253,10 +195,31 @@ def compiler_available() -> bool:
 _LIBRARIES: dict[Path, ctypes.CDLL] = {}
 
 
+#: The structs of ``npid_sampler.h`` this module mirrors, checked before the library is used.
+MIRRORS: tuple[Mirror, ...] = (
+    (NpidParameters, "NpidParameters"),
+    (NpidDeployment, "NpidDeployment"),
+    (NpidDeploymentState, "NpidDeploymentState"),
+    (NpidSampler, "NpidSampler"),
+)
+
+
 def load_library() -> ctypes.CDLL:
-    """Return the loaded controller library (loaded once per process)."""
+    """Return the loaded controller library (loaded once per process).
+
+    Before it is first loaded, the mirrors of :data:`MIRRORS`, the terms layout
+    and the Nussbaum numbers are checked against the C headers
+    (:mod:`fmu_ctrl.compiled.layout`; cached, so the compiler runs once per change).
+
+    Raises
+    ------
+    BuildError
+        If the library cannot be built or a mirror or constant differs from C.
+    """
     path = library_path()
     if path not in _LIBRARIES:
+        extra = [*terms_checks(), *constant_checks(C_CONSTANTS)]
+        check_layout(MIRRORS, "npid_sampler.h", controller_sources().src, path.parent, extra)
         library = ctypes.CDLL(str(path))
         library.npid_sample.argtypes = [POINTER(NpidSampler), c_double]
         library.npid_sample.restype = c_int
@@ -344,8 +307,8 @@ class CompiledController:
         self.q, self.qd = doubles(n), doubles(n)
         self.u, self.u_held = doubles(n), doubles(n)
         self.xi = doubles(controller.initial_state().tolist())
-        self.dxi, self.terms = doubles(len(self.xi)), doubles(9 * n + 5)
-        self._scratch = doubles(4 * n + nodes)
+        self.dxi, self.terms = doubles(len(self.xi)), doubles(terms_size(n))
+        self._scratch = doubles(scratch_size(n, nodes))
         self._sampler = NpidSampler(
             parameters, period, max_abs_u, max_zeta, int(delay), 1,
             self.q, self.qd, self.u, self.u_held, self.xi, self.dxi, self.terms, self._scratch,
@@ -375,10 +338,30 @@ class CompiledController:
         self._sampler.deployed = ctypes.pointer(self.deployed)
         self.gain_bound = gain_bound
 
+    #: The controller's own results columns, which C writes after the Nussbaum PID's terms.
+    own_columns: tuple[str, ...] = ()
+
+    def deployment_sources(self) -> dict[str, int]:
+        """Return the address of each of the layer's results columns, by name (none if off)."""
+        s, n = self.deployed, self.joints
+        if s is None:
+            return {}
+        at = ctypes.addressof
+        values = [at(s.u_cmd.contents) + 8 * i for i in range(n)]
+        values += [at(s.at_limit.contents) + 8 * i for i in range(n)]
+        values += [at(s) + getattr(NpidDeploymentState, f).offset for f in ("guard", "k_applied")]
+        return dict(zip(deployment_column_names(n), values, strict=True))
+
     def deployment_row(self) -> list[float]:
         """Return the layer's results columns of the last sample (``deployment_column_names``)."""
-        s, n = self.deployed, self.joints
-        return [*s.u_cmd[:n], *s.at_limit[:n], s.guard, s.k_applied]
+        return [c_double.from_address(a).value for a in self.deployment_sources().values()]
+
+    def handover(self) -> tuple[int, int, ctypes._Pointer]:
+        """Return what a C loop calls: the sample function, its sampler, the advance flag."""
+        sampler = self._sampler
+        advance = c_int.from_address(ctypes.addressof(sampler) + type(sampler).advance.offset)
+        return (ctypes.cast(self._sample, ctypes.c_void_p).value, ctypes.addressof(sampler),
+                ctypes.pointer(advance))  # fmt: skip
 
     def deployment_summary(self) -> dict:
         """Return the enforced bound and the fractions of samples at each bound (the summary's)."""

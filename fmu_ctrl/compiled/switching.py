@@ -21,18 +21,16 @@ from ctypes import POINTER, Structure, c_double, c_int
 from fmu_ctrl.builtin.c_sources import controller_sources
 from fmu_ctrl.compiled.controller import (
     CompiledController,
-    Doubles,
-    NpidDeployment,
-    NpidDeploymentState,
     NpidParameters,
     doubles,
     library_path,
     load_library,
 )
-from fmu_ctrl.compiled.layout import Mirror, check_layout
+from fmu_ctrl.compiled.deployment import NpidDeployment, NpidDeploymentState
+from fmu_ctrl.compiled.layout import Doubles, Mirror, check_layout
 from fmu_ctrl.controllers.deployment import Deployment
 from fmu_ctrl.controllers.reference import SinusoidReference
-from fmu_ctrl.controllers.sign_switching import SignSwitchingPID
+from fmu_ctrl.controllers.sign_switching import SignSwitchingPID, switching_column_names
 from fmu_ctrl.exceptions import BuildError
 
 
@@ -178,6 +176,7 @@ class CompiledSwitchingPID(CompiledController):
         del max_zeta  # the zeta slot never leaves 0
         n = controller.joints
         self.joints = n
+        self.own_columns = tuple(switching_column_names(n))
         self._library = load_switching_library()
         reference_c, self._arrays = reference_parameters(reference)
         self.q, self.qd = doubles(n), doubles(n)

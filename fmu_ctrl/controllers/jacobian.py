@@ -19,47 +19,16 @@ S = delta^2: dD/dS is 0 below it, 1 above, and 0 at the kink itself (the dead
 zone's side, where zeta rests; docs/theory.md §2.8).  Pure math: numpy only.
 """
 
-import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
-from fmu_ctrl.controllers.nussbaum import (
-    NussbaumFunction,
-    exp_cos,
-    scalar_nussbaum,
-    zeta2_cos,
-    zeta_cos_sqrt,
-)
+from fmu_ctrl.controllers.nussbaum import SLOPES, NussbaumFunction, scalar_nussbaum
 from fmu_ctrl.controllers.nussbaum_pid import NussbaumPID
 
 Matrix = NDArray[np.float64]
-
-
-def zeta2_cos_slope(zeta: float) -> float:
-    """Return dN/dzeta of ``zeta**2 cos(zeta)``."""
-    return 2.0 * zeta * math.cos(zeta) - zeta * zeta * math.sin(zeta)
-
-
-def exp_cos_slope(zeta: float) -> float:
-    """Return dN/dzeta of ``exp(zeta**2 / 2) (zeta**2 + 2) sin(zeta)``."""
-    z2 = zeta * zeta
-    return math.exp(0.5 * z2) * ((z2 + 4.0) * zeta * math.sin(zeta) + (z2 + 2.0) * math.cos(zeta))
-
-
-def zeta_cos_sqrt_slope(zeta: float) -> float:
-    """Return dN/dzeta of ``zeta cos(sqrt|zeta|)`` (1 at zeta = 0, where it is smooth)."""
-    s = math.sqrt(abs(zeta))
-    return math.cos(s) - 0.5 * s * math.sin(s)
-
-
-SLOPES: dict[NussbaumFunction, Callable[[float], float]] = {
-    zeta2_cos: zeta2_cos_slope,
-    exp_cos: exp_cos_slope,
-    zeta_cos_sqrt: zeta_cos_sqrt_slope,
-}
 
 
 def nussbaum_slope(function: NussbaumFunction) -> Callable[[float], float]:

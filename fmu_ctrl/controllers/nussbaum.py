@@ -2,8 +2,9 @@
 
 A Nussbaum function N(zeta) swings between arbitrarily large positive and
 negative averages as zeta grows, which is what lets one scalar gain find an
-unknown control direction.  Each entry of :data:`NUSSBAUM_FUNCTIONS` is a
-plain function of a scalar or an array; scenarios refer to them by name.
+unknown control direction.  Each entry of :data:`NUSSBAUM_REGISTRY` holds
+one function (of a scalar or an array), its float twin, its slope and its C
+number; scenarios refer to them by name (:data:`NUSSBAUM_FUNCTIONS`).
 The functions offered, their zeros and growth: docs/theory.md §2.5.
 
 References
@@ -18,6 +19,7 @@ References
 
 import math
 from collections.abc import Callable
+from dataclasses import dataclass
 from functools import partial
 
 import numpy as np
@@ -78,13 +80,6 @@ def zeta_cos_sqrt(zeta: ArrayLike) -> NDArray[np.float64] | float:
     return z * np.cos(np.sqrt(np.abs(z)))
 
 
-NUSSBAUM_FUNCTIONS: dict[str, NussbaumFunction] = {
-    "zeta2_cos": zeta2_cos,
-    "exp_cos": exp_cos,
-    "zeta_cos_sqrt": zeta_cos_sqrt,
-}
-
-
 # Scalar twins for the controller's hot path: the same operations on Python floats
 # (a numpy call on a 0-d array costs ~1 us).  math's cos, sin, exp and sqrt are
 # correctly rounded or nearly so, as numpy's are; the tests hold each twin to its
@@ -107,10 +102,71 @@ def zeta_cos_sqrt_scalar(zeta: float) -> float:
     return zeta * math.cos(math.sqrt(abs(zeta)))
 
 
+# Their slopes dN/dzeta in closed form, for the Jacobian of continuous mode
+# (fmu_ctrl/controllers/jacobian.py).
+
+
+def zeta2_cos_slope(zeta: float) -> float:
+    """Return dN/dzeta of ``zeta**2 cos(zeta)``."""
+    return 2.0 * zeta * math.cos(zeta) - zeta * zeta * math.sin(zeta)
+
+
+def exp_cos_slope(zeta: float) -> float:
+    """Return dN/dzeta of ``exp(zeta**2 / 2) (zeta**2 + 2) sin(zeta)``."""
+    z2 = zeta * zeta
+    return math.exp(0.5 * z2) * ((z2 + 4.0) * zeta * math.sin(zeta) + (z2 + 2.0) * math.cos(zeta))
+
+
+def zeta_cos_sqrt_slope(zeta: float) -> float:
+    """Return dN/dzeta of ``zeta cos(sqrt|zeta|)`` (1 at zeta = 0, where it is smooth)."""
+    s = math.sqrt(abs(zeta))
+    return math.cos(s) - 0.5 * s * math.sin(s)
+
+
+@dataclass(frozen=True)
+class Nussbaum:
+    """One registered Nussbaum function: everything the project needs of it.
+
+    Attributes
+    ----------
+    function : callable
+        N(zeta) of arrays.
+    scalar : callable
+        The same operations on one Python float (the hot path's twin).
+    slope : callable
+        dN/dzeta of one float, in closed form.
+    c_name : str
+        The C constant numbering it (``nussbaum_pid.h``; the number is its place in
+        :data:`NUSSBAUM_REGISTRY`, from 1, checked against C when the compiled
+        controller is built: :func:`fmu_ctrl.compiled.layout.nussbaum_checks`).
+        The C functions themselves are ``npid_nussbaum`` (``nussbaum_pid.c``) and
+        ``nussbaum_slope`` (``npid_law.c``).
+    """
+
+    function: NussbaumFunction
+    scalar: ScalarNussbaum
+    slope: ScalarNussbaum
+    c_name: str
+
+
+#: The one registry: adding a Nussbaum function is one entry here (and its C twin).
+NUSSBAUM_REGISTRY: dict[str, Nussbaum] = {
+    "zeta2_cos": Nussbaum(zeta2_cos, zeta2_cos_scalar, zeta2_cos_slope, "NPID_ZETA2_COS"),
+    "exp_cos": Nussbaum(exp_cos, exp_cos_scalar, exp_cos_slope, "NPID_EXP_COS"),
+    "zeta_cos_sqrt": Nussbaum(
+        zeta_cos_sqrt, zeta_cos_sqrt_scalar, zeta_cos_sqrt_slope, "NPID_ZETA_COS_SQRT"
+    ),
+}
+#: Name -> N(zeta) of arrays (what scenarios name).
+NUSSBAUM_FUNCTIONS: dict[str, NussbaumFunction] = {
+    name: entry.function for name, entry in NUSSBAUM_REGISTRY.items()
+}
 SCALAR_TWINS: dict[NussbaumFunction, ScalarNussbaum] = {
-    zeta2_cos: zeta2_cos_scalar,
-    exp_cos: exp_cos_scalar,
-    zeta_cos_sqrt: zeta_cos_sqrt_scalar,
+    entry.function: entry.scalar for entry in NUSSBAUM_REGISTRY.values()
+}
+#: N(zeta) of arrays -> its closed-form slope.
+SLOPES: dict[NussbaumFunction, ScalarNussbaum] = {
+    entry.function: entry.slope for entry in NUSSBAUM_REGISTRY.values()
 }
 
 

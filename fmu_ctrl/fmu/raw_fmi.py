@@ -1,5 +1,13 @@
 """The FMI calls of a sampled step and of a continuous right-hand side, straight to ctypes.
 
+The seam between ``fmu/`` and the compiled loops: this module hands the
+loaded library's fmi2 functions (as ctypes functions, or as their addresses
+for a loop written in C: :func:`loop_handover`), the instance and the plant's
+buffers to :mod:`fmu_ctrl.sim.sampled_compiled`,
+:mod:`fmu_ctrl.sim.continuous_compiled` and :mod:`fmu_ctrl.compiled.loop`;
+they, and only they, call FMI functions directly.  Everything else goes
+through the plant's methods (:mod:`fmu_ctrl.fmu.plant`).
+
 fmpy's ``fmi2GetReal``, ``fmi2SetReal``, ``fmi2DoStep`` (and the model-exchange
 calls) methods wrap the ctypes functions of an FMI 2.0 FMU's library in a Python call
 that logs and checks the status; on the hot paths of the compiled loops those
@@ -11,6 +19,7 @@ loop checks the returned status itself.  If fmpy moves that attribute,
 falling back silently.
 """
 
+import ctypes
 from dataclasses import dataclass
 from typing import Any
 
@@ -87,6 +96,41 @@ def raw_calls(plant: CoSimulationPlant) -> RawCalls:
     """
     get_real, set_real, do_step = ctypes_functions(plant, FUNCTIONS)
     return RawCalls(get_real=get_real, set_real=set_real, do_step=do_step, **plant_buffers(plant))
+
+
+@dataclass(frozen=True)
+class LoopHandover(PlantBuffers):
+    """What a loop written in C needs of an open co-simulation plant.
+
+    Attributes
+    ----------
+    get_real, set_real, do_step : int
+        Addresses of ``fmi2GetReal``, ``fmi2SetReal`` and ``fmi2DoStep`` in the FMU's
+        loaded library (valid while the plant is open).
+    torques : int or None
+        Where the torques start in the output buffer (None: no torques mapped).
+    """
+
+    get_real: int = 0
+    set_real: int = 0
+    do_step: int = 0
+    torques: int | None = None
+
+
+def loop_handover(plant: CoSimulationPlant) -> LoopHandover:
+    """Return the function addresses, instance and buffers of an open co-simulation plant.
+
+    Raises
+    ------
+    SimulationError
+        If the installed fmpy keeps its ctypes functions elsewhere.
+    """
+    get_real, set_real, do_step = (
+        ctypes.cast(f, ctypes.c_void_p).value for f in ctypes_functions(plant, FUNCTIONS)
+    )
+    torques = plant._torques.start if plant.has_torques else None
+    return LoopHandover(get_real=get_real, set_real=set_real, do_step=do_step, torques=torques,
+                        **plant_buffers(plant))  # fmt: skip
 
 
 def ctypes_functions(plant: PlantFMU, names: tuple[str, ...]) -> list[Any]:

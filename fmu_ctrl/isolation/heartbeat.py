@@ -48,12 +48,12 @@ class Heartbeat:
         self.shared = shared
         self.count = 0
 
-    def tick(self) -> None:
-        """Count one FMU call; raise past the deadline."""
-        self.count += 1
+    def tick(self, calls: int = 1) -> None:
+        """Count `calls` FMU calls (several: made in C); raise past the deadline."""
+        self.count += calls
         if self.shared is not None:
             self.shared.value = self.count
-        if self.count % CLOCK_EVERY == 0 and time.perf_counter() > self.deadline:
+        if (calls > 1 or self.count % CLOCK_EVERY == 0) and time.perf_counter() > self.deadline:
             raise WallTimeLimitReached(f"wall-time limit of {self.max_wall_time:g} s reached")
 
 
@@ -65,6 +65,13 @@ def beat() -> None:
     current = _CURRENT
     if current is not None:
         current.tick()
+
+
+def beats(calls: int) -> None:
+    """Count `calls` FMU calls at once, as :func:`beat` counts one (a loop running in C)."""
+    current = _CURRENT
+    if current is not None and calls:
+        current.tick(calls)
 
 
 @contextmanager

@@ -26,12 +26,21 @@ from typing import cast
 
 import numpy as np
 
+from fmu_ctrl.builtin.c_sources import controller_sources
 from fmu_ctrl.compiled.controller import (
-    Doubles,
     NpidParameters,
     doubles,
+    library_path,
     load_library,
     npid_parameters,
+)
+from fmu_ctrl.compiled.layout import (
+    Doubles,
+    check_layout,
+    placed_row,
+    row_positions,
+    scratch_size,
+    terms_size,
 )
 from fmu_ctrl.controllers.jacobian import ControllerJacobian, controller_blocks
 from fmu_ctrl.controllers.nussbaum import NUSSBAUM_FUNCTIONS
@@ -44,11 +53,12 @@ from fmu_ctrl.fmu.raw_fmi import LAST_GOOD_STATUS, raw_calls_apply, raw_model_ex
 from fmu_ctrl.isolation.heartbeat import beat
 from fmu_ctrl.scenario.scenario import Scenario
 from fmu_ctrl.sim.continuous import ClosedLoop
-from fmu_ctrl.sim.sampled_compiled import compiled_controller_chosen, compiled_row
+from fmu_ctrl.sim.recording import ColumnLayout
+from fmu_ctrl.sim.sampled_compiled import compiled_controller_chosen
 
 
 class NpidLaw(Structure):
-    """Mirror of ``NpidLaw`` in ``npid_law.c``."""
+    """Mirror of ``NpidLaw`` in ``npid_law.h`` (checked against it before the law is used)."""
 
     _fields_ = [
         ("p", NpidParameters),
@@ -104,6 +114,8 @@ class CompiledClosedLoop(ClosedLoop):
         n, size = self.n, self.nx + self.nc
         self.raw = raw = raw_model_exchange_calls(plant)
         library = load_library()
+        check_layout(((NpidLaw, "NpidLaw"),), "npid_law.h", controller_sources().src,
+                     library_path().parent)  # fmt: skip
         self._law, self._law_jacobian = library.npid_law, library.npid_law_jacobian
         for function, result in ((self._law, c_int), (self._law_jacobian, None)):
             function.argtypes = [POINTER(NpidLaw), c_double, c_void_p, c_void_p]
@@ -118,8 +130,10 @@ class CompiledClosedLoop(ClosedLoop):
         self._p_dx = ctypes.cast(dy_at, Doubles)
         self._p_dxi = c_void_p(dy_at + 8 * self.nx)
         parameters, self._arrays = npid_parameters(controller, reference)
-        self.terms = doubles(9 * n + 5)
-        self._scratch = doubles(4 * n + controller.rbf.nodes)
+        self.terms = doubles(terms_size(n))
+        self._scratch = doubles(scratch_size(n, controller.rbf.nodes))
+        names = ColumnLayout(n, plant.has_torques).names
+        self._positions = row_positions(names, n, (), plant.has_torques, ())
         y = raw.y
         self._law_args = NpidLaw(
             parameters, ctypes.cast(y, Doubles), ctypes.cast(byref(y, 8 * n), Doubles),
@@ -213,7 +227,8 @@ class CompiledClosedLoop(ClosedLoop):
             self._apply_command()
             self._read_outputs("reading outputs")
             tau = raw.y[2 * n : 3 * n]
-        return compiled_row(t, self.terms[:], measured[:n], measured[n:], tau)
+        values = [t, *self.terms[:], *measured, *(tau or ())]
+        return placed_row(self._positions, values)
 
     def completed_integrator_step(self, t: float, x: np.ndarray) -> None:
         """Tell the FMU an integrator step ended at (t, x), as FMI requires.

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import ctypes
 import math
+import os
 import sys
 import time
 
@@ -30,16 +31,41 @@ from fmu_ctrl.compiled.controller import (
     compiler_available,
     library_path,
 )
+from fmu_ctrl.compiled.layout import placed_row, row_positions
+from fmu_ctrl.compiled.loop import (
+    CHUNK_DONE,
+    COMMAND,
+    FINISHED,
+    GET_FAILED,
+    NONFINITE,
+    SET_FAILED,
+    STEP_FAILED,
+    ChunkLoop,
+)
 from fmu_ctrl.compiled.switching import CompiledSwitchingPID
+from fmu_ctrl.controllers.deployment import deployment_column_names
 from fmu_ctrl.controllers.nussbaum_pid import NussbaumPID
 from fmu_ctrl.controllers.sign_switching import SignSwitchingPID
-from fmu_ctrl.exceptions import InputError
+from fmu_ctrl.exceptions import InputError, SimulationError
 from fmu_ctrl.fmu.guards import refuse_non_finite
 from fmu_ctrl.fmu.plant import CoSimulationPlant, PlantFMU
-from fmu_ctrl.fmu.raw_fmi import LAST_GOOD_STATUS, raw_calls, raw_calls_apply, step_failure
-from fmu_ctrl.isolation.heartbeat import beat
+from fmu_ctrl.fmu.raw_fmi import (
+    LAST_GOOD_STATUS,
+    loop_handover,
+    raw_calls,
+    raw_calls_apply,
+    step_failure,
+)
+from fmu_ctrl.isolation.heartbeat import beat, beats
 from fmu_ctrl.scenario.scenario import Scenario
-from fmu_ctrl.sim.recording import Recorder, SimulationResult, checkpoint, end_of_run
+from fmu_ctrl.sim.recording import (
+    ColumnLayout,
+    Recorder,
+    SimulationResult,
+    checkpoint,
+    end_of_run,
+    extra_columns,
+)
 from fmu_ctrl.sim.sampled import (
     CHECK_EVERY,
     HELD_INPUT_PLANTS,
@@ -113,15 +139,10 @@ def violation(code: int, scenario: Scenario) -> str:
     return f"|zeta| exceeded {limits.max_zeta:g}"
 
 
-def compiled_row(t: float, terms: list[float], q: list[float], qd: list[float],
-                 tau: list[float] | None) -> list[float]:  # fmt: skip
-    """Return a results row (``master.column_names`` order) from the C terms of a sample."""
-    n = len(q)
-    row = [t, *terms[:n], *q, *terms[n : 2 * n], *qd, *terms[2 * n : 3 * n]]
-    row += terms[4 * n : 9 * n]  # Psi, u, u_P, u_I, u_D
-    if tau is not None:
-        row += tau
-    return row + terms[9 * n :]  # the scalars, then the controller's own columns
+def compiled_columns(scenario: Scenario, torques: bool) -> list[str]:
+    """Return the results columns a compiled loop writes (all but ``output.plant_variables``)."""
+    names = ColumnLayout(scenario.joints, torques, extra_columns(scenario)).names
+    return names[: len(names) - len(scenario.plant.recorded)]
 
 
 class CompiledSampledRun:
@@ -156,6 +177,11 @@ class CompiledSampledRun:
             law.gain_bound if law else math.inf,
         )  # fmt: skip
         self.deployed = law is not None
+        layer = deployment_column_names(scenario.joints) if self.deployed else []
+        self.positions = row_positions(
+            compiled_columns(scenario, plant.has_torques), scenario.joints,
+            self.compiled.own_columns, plant.has_torques, layer,
+        )  # fmt: skip
         self.started = time.perf_counter()
         self.t = 0.0
         self.k = 0
@@ -172,21 +198,85 @@ class CompiledSampledRun:
         sim, plant = self.scenario.simulation, self.plant
         kind = HELD_INPUT_PLANTS[plant.interface]
         self.stepper = kind(plant, self.h, sim.substeps, sim.rtol, sim.atol)
-        raw = (
-            isinstance(plant, CoSimulationPlant)
-            and raw_calls_apply(plant)
-            and plant.has_velocities
-            and self.scenario.plant.velocity_estimator is None
-        )
-        return self.raw_loop() if raw else self.general_loop()
+        raw = isinstance(plant, CoSimulationPlant) and raw_calls_apply(plant)
+        estimated = self.scenario.plant.velocity_estimator is not None
+        measured = plant.has_velocities and not estimated
+        chunked = raw and (plant.has_velocities or estimated) and not os.environ.get(PER_STEP_ENV)
+        if chunked and self.recorder.read_extra is None:
+            return self.chunk_loop()
+        return self.raw_loop() if raw and measured else self.general_loop()
 
-    def with_deployment(self, row: list[float]) -> list[float]:
-        """Return `row` with the deployment layer's columns appended when the layer is on."""
-        return row + self.compiled.deployment_row() if self.deployed else row
+    def row(self, t: float, q: list[float], qd: list[float], tau: list[float] | None) -> list:
+        """Return the results row of the last sample, placed from the layout."""
+        layer = self.compiled.deployment_row() if self.deployed else []
+        values = [t, *self.compiled.terms[:], *q, *qd, *(tau or ()), *layer]
+        return placed_row(self.positions, values)
 
     def statistics(self) -> dict[str, int]:
         """Return the work counters (none if the plant never started advancing)."""
         return self.stepper.statistics(self.k) if self.stepper is not None else {}
+
+    def chunk_loop(self) -> str:
+        """Run the sampled loop in C, a chunk of steps per foreign call (compiled/loop.py)."""
+        scenario, plant, sim, h = self.scenario, self.plant, self.scenario.simulation, self.h
+        handover, estimator = loop_handover(plant), scenario.plant.velocity_estimator
+        kind = estimator.kind if estimator is not None else None
+        # SampledFilteredDerivative's decay, the same expression (tests hold the two loops equal).
+        decay = math.exp(-2.0 * math.pi * estimator.cutoff_hz * h) if kind == FILTERED else 0.0
+        grid = {"period": h, "substeps": sim.substeps, "total": round(sim.stop_time / h),
+                "record_every": round(sim.output_interval / h)}  # fmt: skip
+        loop = ChunkLoop(handover, self.compiled, grid, (kind, decay))
+        qd = loop.qd_estimate if kind else ctypes.byref(handover.y, 8 * scenario.joints)
+        self.compiled.read_from(handover.y, qd, handover.y)
+        self.compiled.write_to(handover.u)
+        layout, limits = self.recorder.layout, sim.limits
+        where = (layout.slices["q"].start, layout.slices["u"].start, layout.index("zeta"))
+        loop.set_rows(compiled_columns(scenario, plant.has_torques),
+                      loop.sources(self.compiled, handover),
+                      (*where, limits.max_abs_q, limits.max_abs_u, limits.max_zeta))  # fmt: skip
+        if kind is not None:
+            loop.start_estimator(plant.read_outputs()[: scenario.joints])
+        try:
+            return self.run_chunks(loop, grid["total"])
+        finally:
+            self.k, self.t = loop.loop.k, loop.loop.k * h
+
+    def run_chunks(self, loop: ChunkLoop, total: int) -> str:
+        """Run `loop` to the end in chunks, the Python checks between them; return the ending."""
+        chunk, sim = FIRST_CHUNK, self.scenario.simulation
+        while True:
+            started = time.perf_counter()
+            event = loop.run(min(loop.loop.k + chunk, total + 1))
+            chunk = next_chunk(chunk, time.perf_counter() - started)
+            for row in loop.take_rows():
+                message = self.recorder.add(row)
+                if message:
+                    return message
+            beats(loop.take_do_steps())  # the watchdog's progress, the wall-time limit
+            if event != CHUNK_DONE:
+                return self.chunk_ending(event, loop)
+            message = checkpoint(self.started, sim.limits, self.progress, loop.loop.t)
+            if message:
+                return message
+
+    def chunk_ending(self, event: int, loop: ChunkLoop) -> str:
+        """Return how the run ends at a C loop's `event` (rows already recorded), or raise."""
+        state, plant = loop.loop, self.plant
+        if event == FINISHED:
+            return ""
+        if event == COMMAND:
+            return violation(state.code, self.scenario)
+        if event == NONFINITE:
+            y = loop.handover.y[:]
+            refuse_non_finite(y, plant.measured_names, "output", plant.path.name, state.t, [])
+        failures = {GET_FAILED: ("reading outputs", state.t),
+                    SET_FAILED: ("setting inputs", state.t),
+                    STEP_FAILED: ("fmi2DoStep", state.t_failed)}  # fmt: skip
+        if event in failures:
+            function, t = failures[event]
+            raise step_failure(plant, function, state.status, t)
+        raise SimulationError(f"the compiled loop stopped at t = {state.t:g} with event {event}, "
+                              "which the recorder does not confirm")  # fmt: skip
 
     def raw_loop(self) -> str:
         """Run the sampled loop over raw FMI calls on the plant's own buffers."""
@@ -202,7 +292,6 @@ class CompiledSampledRun:
         compiled.read_from(y, velocities, y)
         compiled.write_to(u)
         sample, pointer = compiled.sampler()
-        terms = compiled.terms
         step = h / sim.substeps
         starts = [j * step for j in range(sim.substeps)]  # doStep offsets within a period
         tau_offset = 2 * n
@@ -228,8 +317,7 @@ class CompiledSampledRun:
                         if plant.has_torques:
                             get_real(c, vr_y, n_y, y)
                         tau = y[tau_offset : tau_offset + n] if plant.has_torques else None
-                        row = compiled_row(t, terms[:], y[:n], y[n : 2 * n], tau)
-                        message = recorder.add(self.with_deployment(row))
+                        message = recorder.add(self.row(t, y[:n], y[n : 2 * n], tau))
                         if message:
                             return message
                     if code != OK:
@@ -256,7 +344,6 @@ class CompiledSampledRun:
         sim, h, n, stepper = scenario.simulation, self.h, scenario.joints, self.stepper
         total, record_every = round(sim.stop_time / h), round(sim.output_interval / h)
         estimator = sampled_velocity_estimator(scenario.plant.velocity_estimator, h)
-        terms = compiled.terms
         if estimator is not None:
             estimator.reset(np.array(plant.read_outputs()[:n]))
         k, t = 0, 0.0
@@ -275,8 +362,7 @@ class CompiledSampledRun:
                 code = compiled.sample(t)
                 stepper.apply(compiled.u[:])
                 if k % record_every == 0:
-                    row = compiled_row(t, terms[:], q, qd, plant.read_torques())
-                    message = recorder.add(self.with_deployment(row))
+                    message = recorder.add(self.row(t, q, qd, plant.read_torques()))
                     if message:
                         return message
                 if code != OK:
@@ -291,6 +377,26 @@ class CompiledSampledRun:
         finally:
             self.k, self.t = k, t
         return ""
+
+
+#: Steps of the first chunk; then each chunk is sized to take about CHUNK_SECONDS.
+FIRST_CHUNK, CHUNK_SECONDS, MAX_CHUNK = 64, 0.005, 1 << 20
+#: Set (to anything) to run the per-step loops instead of the chunks (to compare them).
+PER_STEP_ENV = "FMU_CTRL_PER_STEP_LOOP"
+FILTERED = "filtered_derivative"
+
+
+def next_chunk(chunk: int, seconds: float) -> int:
+    """Return the steps of the next chunk: doubled or halved toward CHUNK_SECONDS of wall time.
+
+    The chunk size changes only how often Python looks at the clock, the watchdog and
+    interrupts, never the results.
+    """
+    if seconds < 0.5 * CHUNK_SECONDS:
+        return min(2 * chunk, MAX_CHUNK)
+    if seconds > 2.0 * CHUNK_SECONDS:
+        return max(chunk // 2, 1)
+    return chunk
 
 
 def run_sampled_compiled(

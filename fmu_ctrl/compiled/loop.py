@@ -1,0 +1,211 @@
+"""Whole chunks of the sampled closed loop in C (``controller_fmu/src/npid_loop.c``).
+
+One foreign call runs many control steps: the plant FMU's ``fmi2GetReal``,
+``fmi2SetReal`` and ``fmi2DoStep`` called through the function pointers that
+:func:`fmu_ctrl.fmu.raw_fmi.loop_handover` hands over, the compiled
+controller's sample (``npid_sample`` or ``ssw_sample``), the velocity
+estimator, the results rows written into a buffer and every per-step limit
+check.  The Python side empties the buffer into the recorder and does what
+needs Python between chunks (the wall-time limit, the watchdog's beats,
+progress, a pending interrupt).  Each column of a row is copied from an
+address computed here from the results layout's column names, so no
+position is written down twice.
+"""
+
+from __future__ import annotations
+
+import ctypes
+from ctypes import POINTER, Structure, c_double, c_int, c_long, c_size_t, c_uint, c_void_p
+
+from fmu_ctrl.builtin.c_sources import controller_sources
+from fmu_ctrl.compiled.controller import CompiledController, doubles, library_path, load_library
+from fmu_ctrl.compiled.layout import Doubles, Mirror, check_layout, term_offsets
+from fmu_ctrl.fmu.raw_fmi import LoopHandover
+
+#: Events returned by ``npid_loop_run`` (``NPID_LOOP_*`` in ``npid_loop.h``).
+(CHUNK_DONE, FINISHED, ROW_LIMIT, COMMAND, NONFINITE, GET_FAILED, SET_FAILED,
+ STEP_FAILED) = range(8)  # fmt: skip
+#: Velocity estimators in C (``NPID_MEASURED`` ...), by the scenario's kind.
+ESTIMATORS = {None: 0, "backward_difference": 1, "filtered_derivative": 2}
+#: Rows the buffer holds; a chunk stops early when it is full.
+ROW_CAPACITY = 1024
+
+
+class NpidLoop(Structure):
+    """Mirror of ``NpidLoop`` in ``npid_loop.h``."""
+
+    _fields_ = [
+        ("component", c_void_p),
+        ("get_real", c_void_p),
+        ("set_real", c_void_p),
+        ("do_step", c_void_p),
+        ("vr_y", POINTER(c_uint)),
+        ("n_y", c_size_t),
+        ("y", Doubles),
+        ("vr_u", POINTER(c_uint)),
+        ("n_u", c_size_t),
+        ("u", Doubles),
+        ("torques", c_int),
+        ("sample", c_void_p),
+        ("sampler", c_void_p),
+        ("advance", POINTER(c_int)),
+        ("joints", c_int),
+        ("estimator", c_int),
+        ("decay", c_double),
+        ("q_previous", Doubles),
+        ("qd_estimate", Doubles),
+        ("period", c_double),
+        ("step", c_double),
+        ("substeps", c_int),
+        ("total", c_long),
+        ("record_every", c_long),
+        ("t", c_double),
+        ("n_columns", c_int),
+        ("columns", POINTER(c_void_p)),
+        ("rows", Doubles),
+        ("capacity", c_long),
+        ("count", c_long),
+        ("q_column", c_int),
+        ("u_column", c_int),
+        ("zeta_column", c_int),
+        ("max_abs_q", c_double),
+        ("max_abs_u", c_double),
+        ("max_zeta", c_double),
+        ("k", c_long),
+        ("code", c_int),
+        ("status", c_int),
+        ("t_failed", c_double),
+        ("do_steps", c_long),
+    ]
+
+
+MIRRORS: tuple[Mirror, ...] = ((NpidLoop, "NpidLoop"),)
+
+
+def load_loop_library() -> ctypes.CDLL:
+    """Return the controller library with ``npid_loop_run`` typed, its mirror checked first.
+
+    Raises
+    ------
+    BuildError
+        If the library cannot be built or the mirror differs from ``npid_loop.h``.
+    """
+    path = library_path()
+    check_layout(MIRRORS, "npid_loop.h", controller_sources().src, path.parent)
+    library = load_library()
+    library.npid_loop_run.argtypes = [POINTER(NpidLoop), c_long]
+    library.npid_loop_run.restype = c_int
+    return library
+
+
+def address(array: ctypes.Array, index: int = 0) -> int:
+    """Return the address of ``array[index]`` (a double)."""
+    return ctypes.addressof(array) + 8 * index
+
+
+def column_addresses(names: list[str], sources: dict[str, int]) -> ctypes.Array:
+    """Return the address of each column's value, in the order of `names`.
+
+    Raises
+    ------
+    KeyError
+        Naming a column the loop has no source for.
+    """
+    return (c_void_p * len(names))(*(sources[name] for name in names))
+
+
+class ChunkLoop:
+    """The C loop over one open plant and one compiled controller.
+
+    Parameters
+    ----------
+    handover : LoopHandover
+        The plant's functions, instance and buffers (from :mod:`fmu_ctrl.fmu.raw_fmi`).
+    compiled : CompiledController
+        The controller, already reading from and writing to the plant's buffers.
+    grid : dict
+        ``period``, ``substeps``, ``total`` (the last step's index), ``record_every``.
+    estimator : tuple of (str or None, float)
+        The estimator's kind and the filter's decay (0 without a filter).
+    """
+
+    def __init__(
+        self,
+        handover: LoopHandover,
+        compiled: CompiledController,
+        grid: dict,
+        estimator: tuple[str | None, float],
+    ) -> None:
+        self._library = load_loop_library()
+        h, n = handover, compiled.joints
+        kind, decay = estimator
+        self.q_previous, self.qd_estimate = doubles(n), doubles(n)
+        sample, sampler, advance = compiled.handover()
+        self.handover, self._compiled = h, compiled  # C points into both
+        self.loop = NpidLoop(
+            component=h.component, get_real=h.get_real, set_real=h.set_real, do_step=h.do_step,
+            vr_y=ctypes.cast(h.vr_y, POINTER(c_uint)), n_y=h.n_y.value,
+            y=ctypes.cast(h.y, Doubles), vr_u=ctypes.cast(h.vr_u, POINTER(c_uint)),
+            n_u=h.n_u.value, u=ctypes.cast(h.u, Doubles), torques=int(h.torques is not None),
+            sample=sample, sampler=sampler, advance=advance, joints=n,
+            estimator=ESTIMATORS[kind], decay=decay, q_previous=self.q_previous,
+            qd_estimate=self.qd_estimate, period=grid["period"],
+            step=grid["period"] / grid["substeps"], substeps=grid["substeps"],
+            total=grid["total"], record_every=grid["record_every"],
+        )  # fmt: skip
+        self._run = self._library.npid_loop_run
+
+    def sources(self, compiled: CompiledController, handover: LoopHandover) -> dict[str, int]:
+        """Return the address each results column is copied from, by column name."""
+        loop, n = self.loop, compiled.joints
+        sources = {"time": ctypes.addressof(loop) + NpidLoop.t.offset}
+        offsets = term_offsets(n, compiled.own_columns)
+        sources |= {name: address(compiled.terms, i) for name, i in offsets.items()}
+        estimated = bool(loop.estimator)
+        for i in range(n):
+            sources[f"q[{i + 1}]"] = address(handover.y, i)
+            qd = address(self.qd_estimate, i) if estimated else address(handover.y, n + i)
+            sources[f"qd[{i + 1}]"] = qd
+            if handover.torques is not None:
+                sources[f"tau[{i + 1}]"] = address(handover.y, handover.torques + i)
+        return sources | compiled.deployment_sources()
+
+    def set_rows(self, names: list[str], sources: dict[str, int], limits: tuple) -> None:
+        """Give the loop its row layout and the row limits.
+
+        Parameters
+        ----------
+        names : list of str
+            The results columns in order.
+        sources : dict
+            :meth:`sources`.
+        limits : tuple
+            The columns of ``q[1]``, ``u[1]`` and ``zeta``, and max |q|, max |u|, max |zeta|.
+        """
+        loop = self.loop
+        self._columns = column_addresses(names, sources)
+        self.rows = doubles(ROW_CAPACITY * len(names))
+        loop.columns = ctypes.cast(self._columns, POINTER(c_void_p))
+        loop.n_columns, loop.rows, loop.capacity = len(names), self.rows, ROW_CAPACITY
+        (loop.q_column, loop.u_column, loop.zeta_column, loop.max_abs_q, loop.max_abs_u,
+         loop.max_zeta) = limits  # fmt: skip
+
+    def start_estimator(self, q0: list[float]) -> None:
+        """Start the estimator at rest at the positions `q0`."""
+        self.q_previous[:] = q0
+
+    def run(self, k_end: int) -> int:
+        """Run steps up to `k_end` (exclusive) or the first event; return the event."""
+        return self._run(ctypes.byref(self.loop), k_end)
+
+    def take_rows(self) -> list[list[float]]:
+        """Return the rows written since the last call, and empty the buffer."""
+        width, count = self.loop.n_columns, self.loop.count
+        rows = [self.rows[i * width : (i + 1) * width] for i in range(count)]
+        self.loop.count = 0
+        return rows
+
+    def take_do_steps(self) -> int:
+        """Return the fmi2DoStep calls made since the last call."""
+        calls, self.loop.do_steps = self.loop.do_steps, 0
+        return calls
