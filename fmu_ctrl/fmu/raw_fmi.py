@@ -28,6 +28,7 @@ from fmu_ctrl.fmu.plant import CoSimulationPlant, ModelExchangePlant, PlantFMU
 
 #: fmi2Status values up to this one (fmi2Warning) let the run go on.
 LAST_GOOD_STATUS = 1
+FATAL = 4  # fmi2Fatal
 FUNCTIONS = ("fmi2GetReal", "fmi2SetReal", "fmi2DoStep")
 #: The calls of a continuous-mode right-hand side (and of the end of an integrator step).
 MODEL_EXCHANGE_FUNCTIONS = (
@@ -200,6 +201,9 @@ def raw_calls_apply(plant: PlantFMU) -> bool:
 def step_failure(plant: CoSimulationPlant, function: str, status: int, t: float) -> SimulationError:
     """Return the error of a raw call that returned `status`, worded as the plant words it."""
     what = f"status {status}"
+    if status == FATAL:  # FMI 2.0: no call after fmi2Fatal, not even the last-time query
+        plant._fatal = True
     if function == "fmi2DoStep":
-        return plant._failure(f"fmi2DoStep at t = {t:.6g}", what + plant._last_successful())
+        last = "" if status == FATAL else plant._last_successful()
+        return plant._failure(f"fmi2DoStep at t = {t:.6g}", what + last)
     return plant._failure(function, what)
