@@ -72,6 +72,10 @@ class NpidLaw(Structure):
     ]
 
 
+#: The struct this module mirrors, checked against ``npid_law.h`` before the law is used.
+MIRRORS = ((NpidLaw, "NpidLaw"),)
+
+
 def compiled_loop_applies(plant: PlantFMU, controller: object, filtered: bool) -> bool:
     """Return whether :class:`CompiledClosedLoop` can run this plant and controller.
 
@@ -114,8 +118,7 @@ class CompiledClosedLoop(ClosedLoop):
         n, size = self.n, self.nx + self.nc
         self.raw = raw = raw_model_exchange_calls(plant)
         library = load_library()
-        check_layout(((NpidLaw, "NpidLaw"),), "npid_law.h", controller_sources().src,
-                     library_path().parent)  # fmt: skip
+        check_layout(MIRRORS, "npid_law.h", controller_sources().src, library_path().parent)
         self._law, self._law_jacobian = library.npid_law, library.npid_law_jacobian
         for function, result in ((self._law, c_int), (self._law_jacobian, None)):
             function.argtypes = [POINTER(NpidLaw), c_double, c_void_p, c_void_p]
