@@ -74,7 +74,13 @@ static int advance_plant(NpidLoop *loop, double t)
     for (j = 0; j < loop->substeps; j++) {
         double start = t + (double)j * loop->step;
         status = loop->do_step(loop->component, start, loop->step, 1);
-        loop->do_steps++;
+        if (++loop->since_beat >= loop->beat_every && loop->beat != NULL) {
+            long calls = loop->since_beat;
+            loop->since_beat = 0;
+            if (loop->beat(calls)) {
+                return NPID_LOOP_STOPPED;
+            }
+        }
         if (status > NPID_LAST_GOOD_STATUS) {
             loop->status = status;
             loop->t_failed = start;

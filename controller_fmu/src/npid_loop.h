@@ -28,6 +28,8 @@ typedef int (*NpidSetReal)(void *component, const unsigned int *vr, size_t nvr,
 typedef int (*NpidDoStep)(void *component, double t, double h, int no_set_state_prior);
 /* npid_sample or ssw_sample, their sampler as void *. */
 typedef int (*NpidSampleFunction)(void *sampler, double t);
+/* Told of `calls` fmi2DoStep calls (the watchdog's beats); nonzero stops the loop. */
+typedef int (*NpidBeat)(long calls);
 
 /* What ended a call of npid_loop_run (the step it ended at is in `k`). */
 enum {
@@ -38,7 +40,8 @@ enum {
     NPID_LOOP_NONFINITE = 4,   /* a measurement not finite: the plant is at fault */
     NPID_LOOP_GET_FAILED = 5,  /* fmi2GetReal returned `status` > fmi2Warning */
     NPID_LOOP_SET_FAILED = 6,  /* fmi2SetReal returned `status` */
-    NPID_LOOP_STEP_FAILED = 7  /* fmi2DoStep at `t_failed` returned `status` */
+    NPID_LOOP_STEP_FAILED = 7, /* fmi2DoStep at `t_failed` returned `status` */
+    NPID_LOOP_STOPPED = 8      /* the beat callback asked to stop (wall time, interrupt) */
 };
 
 /* Velocity estimators (the scenario's plant.velocity_estimator). */
@@ -89,7 +92,10 @@ typedef struct {
     int code;                   /* NPID_LOOP_COMMAND: npid_sample's return code */
     int status;                 /* the failed FMI call's status */
     double t_failed;            /* NPID_LOOP_STEP_FAILED: the doStep's start time */
-    long do_steps;              /* fmi2DoStep calls made (the caller counts them as beats) */
+    /* the beats: after each fmi2DoStep, as the per-step loop beats after each */
+    NpidBeat beat;              /* NULL: none; called once beat_every calls are due */
+    long beat_every;            /* the caller tunes it (1 for a slow FMU) */
+    long since_beat;            /* fmi2DoStep calls not yet told (the caller takes the rest) */
 } NpidLoop;
 
 /* Run steps loop->k .. k_end - 1, or up to the first event; return the event. */

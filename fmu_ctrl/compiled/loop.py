@@ -24,7 +24,9 @@ from fmu_ctrl.fmu.raw_fmi import LoopHandover
 
 #: Events returned by ``npid_loop_run`` (``NPID_LOOP_*`` in ``npid_loop.h``).
 (CHUNK_DONE, FINISHED, ROW_LIMIT, COMMAND, NONFINITE, GET_FAILED, SET_FAILED,
- STEP_FAILED) = range(8)  # fmt: skip
+ STEP_FAILED, STOPPED) = range(9)  # fmt: skip
+#: ``NpidBeat``: told of fmi2DoStep calls made in C, returns nonzero to stop the loop.
+BEAT = ctypes.CFUNCTYPE(c_int, c_long)
 #: Velocity estimators in C (``NPID_MEASURED`` ...), by the scenario's kind.
 ESTIMATORS = {None: 0, "backward_difference": 1, "filtered_derivative": 2}
 #: Rows the buffer holds; a chunk stops early when it is full.
@@ -75,7 +77,9 @@ class NpidLoop(Structure):
         ("code", c_int),
         ("status", c_int),
         ("t_failed", c_double),
-        ("do_steps", c_long),
+        ("beat", BEAT),
+        ("beat_every", c_long),
+        ("since_beat", c_long),
     ]
 
 
@@ -206,6 +210,11 @@ class ChunkLoop:
         return rows
 
     def take_do_steps(self) -> int:
-        """Return the fmi2DoStep calls made since the last call."""
-        calls, self.loop.do_steps = self.loop.do_steps, 0
+        """Return the fmi2DoStep calls made and not yet told to the beat callback."""
+        calls, self.loop.since_beat = self.loop.since_beat, 0
         return calls
+
+    def set_beat(self, beat: object) -> None:
+        """Have C call ``beat(calls)`` after fmi2DoStep calls (every ``beat_every``: 1 at first)."""
+        self._beat = BEAT(beat)  # kept alive while C may call it
+        self.loop.beat, self.loop.beat_every = self._beat, 1

@@ -40,6 +40,7 @@ from fmu_ctrl.compiled.loop import (
     NONFINITE,
     SET_FAILED,
     STEP_FAILED,
+    STOPPED,
     ChunkLoop,
 )
 from fmu_ctrl.compiled.switching import CompiledSwitchingPID
@@ -186,6 +187,7 @@ class CompiledSampledRun:
         self.t = 0.0
         self.k = 0
         self.stepper: HeldInputPlant | None = None
+        self.stopped: BaseException | None = None  # what the loop in C was stopped by
 
     def run(self) -> str:
         """Run to the stop time; return ``""`` or why a limit stopped the run.
@@ -236,10 +238,34 @@ class CompiledSampledRun:
                       (*where, limits.max_abs_q, limits.max_abs_u, limits.max_zeta))  # fmt: skip
         if kind is not None:
             loop.start_estimator(plant.read_outputs()[: scenario.joints])
+        loop.set_beat(self.beat_callback(loop))
         try:
             return self.run_chunks(loop, grid["total"])
         finally:
             self.k, self.t = loop.loop.k, loop.loop.k * h
+
+    def beat_callback(self, loop: ChunkLoop) -> object:
+        """Return the callback C calls after fmi2DoStep calls: the beats, the wall-time limit.
+
+        Counted and clocked as the per-step loop's ``beat()``; what it raises (wall time, an
+        interrupt) is raised again once C has stopped.  ``beat_every`` adapts toward
+        BEAT_SECONDS between calls: a slow FMU beats at every doStep, a fast one rarely.
+        """
+        last = [time.perf_counter()]
+
+        def told(calls: int) -> int:
+            try:
+                beats(calls)
+            except BaseException as exc:  # noqa: BLE001 - raised again after the chunk
+                self.stopped = exc
+                return 1
+            now, every = time.perf_counter(), loop.loop.beat_every
+            fast = now - last[0] < BEAT_SECONDS
+            loop.loop.beat_every = min(2 * every, MAX_BEAT_EVERY) if fast else max(every // 2, 1)
+            last[0] = now
+            return 0
+
+        return told
 
     def run_chunks(self, loop: ChunkLoop, total: int) -> str:
         """Run `loop` to the end in chunks, the Python checks between them; return the ending."""
@@ -264,6 +290,8 @@ class CompiledSampledRun:
         state, plant = loop.loop, self.plant
         if event == FINISHED:
             return ""
+        if event == STOPPED and self.stopped is not None:
+            raise self.stopped
         if event == COMMAND:
             return violation(state.code, self.scenario)
         if event == NONFINITE:
@@ -381,17 +409,15 @@ class CompiledSampledRun:
 
 #: Steps of the first chunk; then each chunk is sized to take about CHUNK_SECONDS.
 FIRST_CHUNK, CHUNK_SECONDS, MAX_CHUNK = 64, 0.005, 1 << 20
+#: The beat callback's calls are kept about this far apart (at most MAX_BEAT_EVERY doSteps).
+BEAT_SECONDS, MAX_BEAT_EVERY = 0.001, 4096
 #: Set (to anything) to run the per-step loops instead of the chunks (to compare them).
 PER_STEP_ENV = "FMU_CTRL_PER_STEP_LOOP"
 FILTERED = "filtered_derivative"
 
 
 def next_chunk(chunk: int, seconds: float) -> int:
-    """Return the steps of the next chunk: doubled or halved toward CHUNK_SECONDS of wall time.
-
-    The chunk size changes only how often Python looks at the clock, the watchdog and
-    interrupts, never the results.
-    """
+    """Return the next chunk's steps, doubled or halved toward CHUNK_SECONDS (never the results)."""
     if seconds < 0.5 * CHUNK_SECONDS:
         return min(2 * chunk, MAX_CHUNK)
     if seconds > 2.0 * CHUNK_SECONDS:
