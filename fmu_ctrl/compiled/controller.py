@@ -19,26 +19,20 @@ import math
 import os
 import subprocess
 import tempfile
-from ctypes import POINTER, Structure, byref, c_double, c_int, c_long
+from ctypes import POINTER, byref, c_double, c_int, c_long
 from pathlib import Path
 
 from fmu_ctrl.builtin.build import build_platform, c_compiler
 from fmu_ctrl.builtin.c_sources import controller_sources, read_sources
-from fmu_ctrl.compiled.deployment import (
-    ANTI_WINDUP_NUMBERS,
-    DISCRETIZATION_NUMBERS,
+from fmu_ctrl.compiled.deployment import deployment_parameters
+from fmu_ctrl.compiled.layout import Doubles, scratch_size, terms_size
+from fmu_ctrl.compiled.mirrors import (
+    NUSSBAUM_NUMBERS,
     NpidDeployment,
     NpidDeploymentState,
-    deployment_parameters,
-)
-from fmu_ctrl.compiled.layout import (
-    Doubles,
-    Mirror,
-    check_layout,
-    constant_checks,
-    scratch_size,
-    terms_checks,
-    terms_size,
+    NpidParameters,
+    NpidSampler,
+    check_mirrors,
 )
 from fmu_ctrl.controllers.deployment import (
     BoundCounts,
@@ -46,7 +40,7 @@ from fmu_ctrl.controllers.deployment import (
     bounds_summary,
     deployment_column_names,
 )
-from fmu_ctrl.controllers.nussbaum import NUSSBAUM_FUNCTIONS, NUSSBAUM_REGISTRY
+from fmu_ctrl.controllers.nussbaum import NUSSBAUM_FUNCTIONS
 from fmu_ctrl.controllers.nussbaum_pid import NussbaumPID
 from fmu_ctrl.controllers.reference import SinusoidReference
 from fmu_ctrl.exceptions import BuildError
@@ -66,66 +60,8 @@ SWITCHING_SAMPLER_SOURCES = ("ssw_sampler.c", "ssw_sampler.h")
 # No FMA contraction: the C products and sums must round as Python's do.
 CFLAGS = ("-std=c99", "-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-ffp-contract=off")
 
-#: Number of each Nussbaum function in the C code (the FMU's ``nussbaum`` parameter): its
-#: place in the registry.
-NUSSBAUM_NUMBERS: dict[str, int] = {name: i + 1 for i, name in enumerate(NUSSBAUM_REGISTRY)}
-
-#: Each of those numbers by the name of its C constant (checked against C: ``constant_checks``).
-C_CONSTANTS: dict[str, int] = {
-    **{NUSSBAUM_REGISTRY[name].c_name: i for name, i in NUSSBAUM_NUMBERS.items()},
-    **{f"NPID_AW_{name.upper()}": i for name, i in ANTI_WINDUP_NUMBERS.items()},
-    **{f"NPID_{name.upper()}": i for name, i in DISCRETIZATION_NUMBERS.items()},
-}
-
 #: Return codes of ``npid_sample``.
 OK, NONFINITE_MEASUREMENT, U_EXCEEDED, ZETA_EXCEEDED = 0, 1, 2, 3
-
-
-class NpidParameters(Structure):
-    """Mirror of ``NpidParameters`` in ``nussbaum_pid.h``."""
-
-    _fields_ = [
-        ("joints", c_int),
-        ("nodes", c_int),
-        ("nussbaum", c_int),
-        ("gamma", c_double),
-        ("k_delta", c_double),
-        ("alpha", c_double),
-        ("adaptation_gain", c_double),
-        ("sigma", c_double),
-        ("centres", Doubles),
-        ("width", c_double),
-        ("amplitude", Doubles),
-        ("omega", Doubles),
-        ("phase", Doubles),
-        ("offset", Doubles),
-        ("zeta_dead_zone", c_double),
-    ]
-
-
-class NpidSampler(Structure):
-    """Mirror of ``NpidSampler`` in ``npid_sampler.h``."""
-
-    _fields_ = [
-        ("p", NpidParameters),
-        ("period", c_double),
-        ("max_abs_u", c_double),
-        ("max_zeta", c_double),
-        ("delay", c_int),
-        ("advance", c_int),
-        ("q", Doubles),
-        ("qd", Doubles),
-        ("u_out", Doubles),
-        ("u_held", Doubles),
-        ("xi", Doubles),
-        ("dxi", Doubles),
-        ("terms", Doubles),
-        ("scratch", Doubles),
-        ("measured", Doubles),
-        ("n_measured", c_int),
-        ("deployment", POINTER(NpidDeployment)),
-        ("deployed", POINTER(NpidDeploymentState)),
-    ]
 
 
 def source_files() -> list[Path]:
@@ -159,9 +95,11 @@ def library_path() -> Path:
         If there is no C compiler or compilation fails.
     """
     _, suffix = build_platform()
-    target = controller_sources().build / f"libnussbaum_pid-{_source_hash()[:12]}{suffix}"
+    sources = controller_sources()
+    target = sources.build / f"libnussbaum_pid-{_source_hash()[:12]}{suffix}"
     if not target.is_file():
         _compile_library(target)
+    check_mirrors(sources.src, target.parent)  # cached: the compiler runs once per change
     return target
 
 
@@ -195,21 +133,8 @@ def compiler_available() -> bool:
 _LIBRARIES: dict[Path, ctypes.CDLL] = {}
 
 
-#: The structs of ``npid_sampler.h`` this module mirrors, checked before the library is used.
-MIRRORS: tuple[Mirror, ...] = (
-    (NpidParameters, "NpidParameters"),
-    (NpidDeployment, "NpidDeployment"),
-    (NpidDeploymentState, "NpidDeploymentState"),
-    (NpidSampler, "NpidSampler"),
-)
-
-
 def load_library() -> ctypes.CDLL:
     """Return the loaded controller library (loaded once per process).
-
-    Before it is first loaded, the mirrors of :data:`MIRRORS`, the terms layout
-    and the Nussbaum numbers are checked against the C headers
-    (:mod:`fmu_ctrl.compiled.layout`; cached, so the compiler runs once per change).
 
     Raises
     ------
@@ -218,8 +143,6 @@ def load_library() -> ctypes.CDLL:
     """
     path = library_path()
     if path not in _LIBRARIES:
-        extra = [*terms_checks(), *constant_checks(C_CONSTANTS)]
-        check_layout(MIRRORS, "npid_sampler.h", controller_sources().src, path.parent, extra)
         library = ctypes.CDLL(str(path))
         library.npid_sample.argtypes = [POINTER(NpidSampler), c_double]
         library.npid_sample.restype = c_int

@@ -1,59 +1,12 @@
-"""The deployment layer's C structs and parameters (``npid_deployment.h``), through ctypes.
+"""The deployment layer's C parameters (``NpidDeployment`` of ``npid_deployment.h``).
 
 Shared by both compiled samplers (:mod:`fmu_ctrl.compiled.controller`,
 :mod:`fmu_ctrl.compiled.switching`) and by the controller FMU's export, which
 writes the same parameters as FMU start values.
 """
 
-from ctypes import POINTER, Structure, c_double, c_int, c_long
-
-from fmu_ctrl.compiled.layout import Doubles
-from fmu_ctrl.controllers.deployment import ANTI_WINDUP, DISCRETIZATIONS, Deployment
-
-#: Numbers of the anti-windup schemes and discretisations in C (``NPID_AW_*``, ``NPID_EULER``).
-ANTI_WINDUP_NUMBERS: dict[str, int] = {"none": 1, "conditional": 2, "freeze": 3}
-DISCRETIZATION_NUMBERS: dict[str, int] = {"euler": 1, "exact": 2}
-assert set(ANTI_WINDUP_NUMBERS) == set(ANTI_WINDUP)
-assert set(DISCRETIZATION_NUMBERS) == set(DISCRETIZATIONS)
-
-
-class NpidDeployment(Structure):
-    """Mirror of ``NpidDeployment`` in ``npid_deployment.h`` (0 = a bound not given)."""
-
-    _fields_ = [
-        ("gain_bound", c_double),
-        ("u_max", Doubles),
-        ("rate_max", Doubles),
-        ("anti_windup", c_int),
-        ("discretization", c_int),
-        ("zeta_leak", c_double),
-        ("zeta_rate_max", c_double),
-        ("zeta_torque_scale", c_double),
-        ("zeta_dead_zone", c_double),
-        ("freeze_release", c_double),
-        ("soft_start", c_double),
-    ]
-
-
-class NpidDeploymentState(Structure):
-    """Mirror of ``NpidDeploymentState`` in ``npid_deployment.h``."""
-
-    _fields_ = [
-        ("u_last", Doubles),
-        ("e_last", Doubles),
-        ("has_e_last", c_int),
-        ("integrated", POINTER(c_int)),
-        ("guard_engaged", c_int),
-        ("psi_sq_at_guard", c_double),
-        ("u_cmd", Doubles),
-        ("at_limit", Doubles),
-        ("guard", c_double),
-        ("k_applied", c_double),
-        ("steps", c_long),
-        ("guard_steps", c_long),
-        ("saturated", POINTER(c_long)),
-        ("rate_limited", POINTER(c_long)),
-    ]
+from fmu_ctrl.compiled.mirrors import ANTI_WINDUP_NUMBERS, DISCRETIZATION_NUMBERS
+from fmu_ctrl.controllers.deployment import Deployment
 
 
 def deployment_parameters(deployment: Deployment, gain_bound: float, joints: int) -> dict:

@@ -15,87 +15,30 @@ position is written down twice.
 from __future__ import annotations
 
 import ctypes
-from ctypes import POINTER, Structure, c_double, c_int, c_long, c_size_t, c_uint, c_void_p
+from ctypes import POINTER, c_int, c_long, c_uint, c_void_p
 
-from fmu_ctrl.builtin.c_sources import controller_sources
-from fmu_ctrl.compiled.controller import CompiledController, doubles, library_path, load_library
-from fmu_ctrl.compiled.layout import Doubles, Mirror, check_layout, term_offsets
+from fmu_ctrl.compiled.controller import CompiledController, doubles, load_library
+from fmu_ctrl.compiled.layout import Doubles, term_offsets
+from fmu_ctrl.compiled.mirrors import BEAT, NpidLoop
 from fmu_ctrl.fmu.raw_fmi import LoopHandover
 
 #: Events returned by ``npid_loop_run`` (``NPID_LOOP_*`` in ``npid_loop.h``).
 (CHUNK_DONE, FINISHED, ROW_LIMIT, COMMAND, NONFINITE, GET_FAILED, SET_FAILED,
  STEP_FAILED, STOPPED) = range(9)  # fmt: skip
-#: ``NpidBeat``: told of fmi2DoStep calls made in C, returns nonzero to stop the loop.
-BEAT = ctypes.CFUNCTYPE(c_int, c_long)
 #: Velocity estimators in C (``NPID_MEASURED`` ...), by the scenario's kind.
 ESTIMATORS = {None: 0, "backward_difference": 1, "filtered_derivative": 2}
 #: Rows the buffer holds; a chunk stops early when it is full.
 ROW_CAPACITY = 1024
 
 
-class NpidLoop(Structure):
-    """Mirror of ``NpidLoop`` in ``npid_loop.h``."""
-
-    _fields_ = [
-        ("component", c_void_p),
-        ("get_real", c_void_p),
-        ("set_real", c_void_p),
-        ("do_step", c_void_p),
-        ("vr_y", POINTER(c_uint)),
-        ("n_y", c_size_t),
-        ("y", Doubles),
-        ("vr_u", POINTER(c_uint)),
-        ("n_u", c_size_t),
-        ("u", Doubles),
-        ("torques", c_int),
-        ("sample", c_void_p),
-        ("sampler", c_void_p),
-        ("advance", POINTER(c_int)),
-        ("joints", c_int),
-        ("estimator", c_int),
-        ("decay", c_double),
-        ("q_previous", Doubles),
-        ("qd_estimate", Doubles),
-        ("period", c_double),
-        ("step", c_double),
-        ("substeps", c_int),
-        ("total", c_long),
-        ("record_every", c_long),
-        ("t", c_double),
-        ("n_columns", c_int),
-        ("columns", POINTER(c_void_p)),
-        ("rows", Doubles),
-        ("capacity", c_long),
-        ("count", c_long),
-        ("q_column", c_int),
-        ("u_column", c_int),
-        ("zeta_column", c_int),
-        ("max_abs_q", c_double),
-        ("max_abs_u", c_double),
-        ("max_zeta", c_double),
-        ("k", c_long),
-        ("code", c_int),
-        ("status", c_int),
-        ("t_failed", c_double),
-        ("beat", BEAT),
-        ("beat_every", c_long),
-        ("since_beat", c_long),
-    ]
-
-
-MIRRORS: tuple[Mirror, ...] = ((NpidLoop, "NpidLoop"),)
-
-
 def load_loop_library() -> ctypes.CDLL:
-    """Return the controller library with ``npid_loop_run`` typed, its mirror checked first.
+    """Return the controller library with ``npid_loop_run`` typed (its mirror checked by then).
 
     Raises
     ------
     BuildError
-        If the library cannot be built or the mirror differs from ``npid_loop.h``.
+        If the library cannot be built or a mirror differs from its header.
     """
-    path = library_path()
-    check_layout(MIRRORS, "npid_loop.h", controller_sources().src, path.parent)
     library = load_library()
     library.npid_loop_run.argtypes = [POINTER(NpidLoop), c_long]
     library.npid_loop_run.restype = c_int

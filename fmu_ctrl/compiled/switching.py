@@ -16,83 +16,24 @@ from __future__ import annotations
 
 import ctypes
 import math
-from ctypes import POINTER, Structure, c_double, c_int
+from ctypes import POINTER, c_double, c_int
 
-from fmu_ctrl.builtin.c_sources import controller_sources
-from fmu_ctrl.compiled.controller import (
-    CompiledController,
-    NpidParameters,
-    doubles,
-    library_path,
-    load_library,
-)
-from fmu_ctrl.compiled.deployment import NpidDeployment, NpidDeploymentState
-from fmu_ctrl.compiled.layout import Doubles, Mirror, check_layout
+from fmu_ctrl.compiled.controller import CompiledController, doubles, load_library
+from fmu_ctrl.compiled.mirrors import NpidParameters, SswParameters, SswSampler
 from fmu_ctrl.controllers.deployment import Deployment
 from fmu_ctrl.controllers.reference import SinusoidReference
 from fmu_ctrl.controllers.sign_switching import SignSwitchingPID, switching_column_names
 from fmu_ctrl.exceptions import BuildError
 
 
-class SswParameters(Structure):
-    """Mirror of ``SswParameters`` in ``sign_switching.h``."""
-
-    _fields_ = [
-        ("joints", c_int),
-        ("gamma", c_double),
-        ("gain", c_double),
-        ("ratio", c_double),
-        ("time_constant", c_double),
-        ("threshold", c_double),
-        ("threshold_growth", c_double),
-    ]
-
-
-class SswSampler(Structure):
-    """Mirror of ``SswSampler`` in ``ssw_sampler.h``."""
-
-    _fields_ = [
-        ("p", SswParameters),
-        ("reference", NpidParameters),
-        ("period", c_double),
-        ("max_abs_u", c_double),
-        ("delay", c_int),
-        ("advance", c_int),
-        ("started", c_int),
-        ("q", Doubles),
-        ("qd", Doubles),
-        ("u_out", Doubles),
-        ("u_held", Doubles),
-        ("xi", Doubles),
-        ("dxi", Doubles),
-        ("terms", Doubles),
-        ("measured", Doubles),
-        ("n_measured", c_int),
-        ("deployment", POINTER(NpidDeployment)),
-        ("deployed", POINTER(NpidDeploymentState)),
-    ]
-
-
-#: Every struct the sampler reaches, with its C name (checked before the library is used).
-MIRRORS: tuple[Mirror, ...] = (
-    (SswParameters, "SswParameters"),
-    (SswSampler, "SswSampler"),
-    (NpidParameters, "NpidParameters"),
-    (NpidDeployment, "NpidDeployment"),
-    (NpidDeploymentState, "NpidDeploymentState"),
-)
-
-
 def load_switching_library() -> ctypes.CDLL:
-    """Return the controller library with ``ssw_sample`` typed, its mirrors checked first.
+    """Return the controller library with ``ssw_sample`` typed (its mirrors checked by then).
 
     Raises
     ------
     BuildError
         If the library cannot be built or a mirror differs from its header.
     """
-    path = library_path()
-    check_layout(MIRRORS, "ssw_sampler.h", controller_sources().src, path.parent)
     library = load_library()
     library.ssw_sample.argtypes = [POINTER(SswSampler), c_double]
     library.ssw_sample.restype = c_int

@@ -34,12 +34,9 @@ from fmu_ctrl.analysis.deployment_setup import guard_gain_limit
 from fmu_ctrl.builtin.build import build_platform, c_compiler, fmi_headers, write_zip
 from fmu_ctrl.builtin.c_sources import controller_sources, plant_sources
 from fmu_ctrl.builtin.codegen import unit_and_type_definitions, xml_number
-from fmu_ctrl.compiled.controller import EQUATION_SOURCES, NUSSBAUM_NUMBERS
-from fmu_ctrl.compiled.deployment import (
-    ANTI_WINDUP_NUMBERS,
-    DISCRETIZATION_NUMBERS,
-    deployment_parameters,
-)
+from fmu_ctrl.compiled.controller import EQUATION_SOURCES
+from fmu_ctrl.compiled.deployment import deployment_parameters
+from fmu_ctrl.compiled.mirrors import ANTI_WINDUP_NUMBERS, DISCRETIZATION_NUMBERS, NUSSBAUM_NUMBERS
 from fmu_ctrl.controllers.deployment import Deployment
 from fmu_ctrl.controllers.rbf import RBFNetwork
 from fmu_ctrl.exceptions import BuildError

@@ -21,27 +21,20 @@ from __future__ import annotations
 
 import ctypes
 import math
-from ctypes import POINTER, Structure, byref, c_double, c_int, c_void_p
+from ctypes import POINTER, byref, c_double, c_int, c_void_p
 from typing import cast
 
 import numpy as np
 
-from fmu_ctrl.builtin.c_sources import controller_sources
-from fmu_ctrl.compiled.controller import (
-    NpidParameters,
-    doubles,
-    library_path,
-    load_library,
-    npid_parameters,
-)
+from fmu_ctrl.compiled.controller import doubles, load_library, npid_parameters
 from fmu_ctrl.compiled.layout import (
     Doubles,
-    check_layout,
     placed_row,
     row_positions,
     scratch_size,
     terms_size,
 )
+from fmu_ctrl.compiled.mirrors import NpidLaw
 from fmu_ctrl.controllers.jacobian import ControllerJacobian, controller_blocks
 from fmu_ctrl.controllers.nussbaum import NUSSBAUM_FUNCTIONS
 from fmu_ctrl.controllers.nussbaum_pid import NussbaumPID
@@ -55,25 +48,6 @@ from fmu_ctrl.scenario.scenario import Scenario
 from fmu_ctrl.sim.continuous import ClosedLoop
 from fmu_ctrl.sim.recording import ColumnLayout
 from fmu_ctrl.sim.sampled_compiled import compiled_controller_chosen
-
-
-class NpidLaw(Structure):
-    """Mirror of ``NpidLaw`` in ``npid_law.h`` (checked against it before the law is used)."""
-
-    _fields_ = [
-        ("p", NpidParameters),
-        ("q", Doubles),
-        ("qd", Doubles),
-        ("measured", Doubles),
-        ("n_measured", c_int),
-        ("u_out", Doubles),
-        ("terms", Doubles),
-        ("scratch", Doubles),
-    ]
-
-
-#: The struct this module mirrors, checked against ``npid_law.h`` before the law is used.
-MIRRORS = ((NpidLaw, "NpidLaw"),)
 
 
 def compiled_loop_applies(plant: PlantFMU, controller: object, filtered: bool) -> bool:
@@ -118,7 +92,6 @@ class CompiledClosedLoop(ClosedLoop):
         n, size = self.n, self.nx + self.nc
         self.raw = raw = raw_model_exchange_calls(plant)
         library = load_library()
-        check_layout(MIRRORS, "npid_law.h", controller_sources().src, library_path().parent)
         self._law, self._law_jacobian = library.npid_law, library.npid_law_jacobian
         for function, result in ((self._law, c_int), (self._law_jacobian, None)):
             function.argtypes = [POINTER(NpidLaw), c_double, c_void_p, c_void_p]

@@ -1,45 +1,47 @@
 """Every ctypes mirror of a C struct, every position of the C terms array and every number
-shared with C are checked against the C headers by the compiler (fmu_ctrl/compiled/layout.py)."""
+shared with C are checked against the C headers by the compiler (fmu_ctrl/compiled/layout.py),
+whenever the library is handed out."""
 
 import ctypes
+import importlib
 import inspect
+import pkgutil
 
 import pytest
 
+import fmu_ctrl
 from fmu_ctrl.builtin.c_sources import controller_sources
-from fmu_ctrl.compiled import controller, deployment, layout, loop, switching
+from fmu_ctrl.compiled import controller, layout, mirrors
 from fmu_ctrl.compiled.layout import check_layout, constant_checks, term_offsets, terms_checks
 from fmu_ctrl.controllers import jacobian, nussbaum
 from fmu_ctrl.exceptions import BuildError
-from fmu_ctrl.sim import continuous_compiled
 
-#: Each module with mirrors, the header its check includes, and its checked mirrors.
-CHECKED = [
-    (controller, "npid_sampler.h", controller.MIRRORS),
-    (switching, "ssw_sampler.h", switching.MIRRORS),
-    (loop, "npid_loop.h", loop.MIRRORS),
-    (continuous_compiled, "npid_law.h", continuous_compiled.MIRRORS),
-]
+#: Modules whose ctypes Structures are not mirrors of the controller's C (fmpy's, the plant's).
+ELSEWHERE = ("fmu_ctrl.fmu.", "fmu_ctrl.builtin.", "fmu_ctrl.isolation.", "fmu_ctrl.process.")
 
 
-def test_every_ctypes_mirror_is_checked():
-    checked = {mirror for _, _, mirrors in CHECKED for mirror, _ in mirrors}
-    for module in (controller, deployment, switching, loop, continuous_compiled):
+def test_every_ctypes_mirror_of_the_controller_is_checked():
+    checked = {mirror for mirror, _ in mirrors.MIRRORS}
+    for info in pkgutil.walk_packages(fmu_ctrl.__path__, "fmu_ctrl."):
+        if info.name.startswith(ELSEWHERE) or info.ispkg or info.name.endswith("__main__"):
+            continue
+        module = importlib.import_module(info.name)
         for name, value in vars(module).items():
             mirror = inspect.isclass(value) and issubclass(value, ctypes.Structure)
             if mirror and value.__module__ == module.__name__:
                 assert value in checked, f"{module.__name__}.{name} is not layout-checked"
 
 
-@pytest.mark.parametrize(("module", "header", "mirrors"), CHECKED, ids=lambda v: str(v)[:20])
-def test_mirrors_match_their_c_headers(tmp_path, module, header, mirrors):
-    check_layout(mirrors, header, controller_sources().src, tmp_path)
+def test_the_mirrors_terms_and_numbers_match_the_c_headers(tmp_path):
+    mirrors.check_mirrors(controller_sources().src, tmp_path)
     assert len(list(tmp_path.glob("layout-*.ok"))) == 1  # checked now, not a stale marker
 
 
-def test_the_terms_positions_and_the_c_constants_match_c(tmp_path):
-    extra = [*terms_checks(), *constant_checks(controller.C_CONSTANTS)]
-    check_layout(controller.MIRRORS, "npid_sampler.h", controller_sources().src, tmp_path, extra)
+def test_handing_out_the_library_checks_the_mirrors(monkeypatch):
+    checked = []
+    monkeypatch.setattr(controller, "check_mirrors", lambda src, cache: checked.append(cache))
+    path = controller.library_path()
+    assert checked == [path.parent]
 
 
 def test_a_moved_term_fails_the_check(tmp_path, monkeypatch):
@@ -52,10 +54,18 @@ def test_a_moved_term_fails_the_check(tmp_path, monkeypatch):
 
 
 def test_a_renumbered_nussbaum_function_fails_the_check(tmp_path):
-    wrong = dict(controller.C_CONSTANTS, NPID_EXP_COS=3)
+    wrong = dict(mirrors.C_CONSTANTS, NPID_EXP_COS=3)
     with pytest.raises(BuildError, match="NPID_EXP_COS: 3 in Python"):
         check_layout((), "npid_sampler.h", controller_sources().src, tmp_path,
                      constant_checks(wrong))  # fmt: skip
+
+
+def test_a_field_added_in_python_only_fails_the_check(tmp_path):
+    class Longer(ctypes.Structure):
+        _fields_ = [*mirrors.NpidLoop._fields_, ("extra", ctypes.c_int)]
+
+    with pytest.raises(BuildError, match="NpidLoop: .* bytes in Python"):
+        check_layout([(Longer, "NpidLoop")], "npid_loop.h", controller_sources().src, tmp_path)
 
 
 def test_one_registry_entry_gives_a_nussbaum_function_everything():
@@ -65,5 +75,5 @@ def test_one_registry_entry_gives_a_nussbaum_function_everything():
         assert nussbaum.NUSSBAUM_FUNCTIONS[name] is entry.function
         assert nussbaum.scalar_nussbaum(entry.function) is entry.scalar
         assert jacobian.nussbaum_slope(entry.function) is entry.slope
-        assert controller.C_CONSTANTS[entry.c_name] == controller.NUSSBAUM_NUMBERS[name]
-    assert sorted(controller.NUSSBAUM_NUMBERS.values()) == list(range(1, len(registry) + 1))
+        assert mirrors.C_CONSTANTS[entry.c_name] == mirrors.NUSSBAUM_NUMBERS[name]
+    assert sorted(mirrors.NUSSBAUM_NUMBERS.values()) == list(range(1, len(registry) + 1))

@@ -16,7 +16,7 @@ from helpers import ROOT
 from fmu_ctrl.builtin.c_sources import controller_sources
 from fmu_ctrl.cli.main import main
 from fmu_ctrl.compiled.layout import check_layout, layout_checks
-from fmu_ctrl.compiled.switching import MIRRORS, SswParameters
+from fmu_ctrl.compiled.mirrors import HEADERS, MIRRORS, SswParameters
 from fmu_ctrl.exceptions import BuildError, InputError
 from fmu_ctrl.export.ssp import export_ssp
 from fmu_ctrl.scenario.scenario import load_scenario
@@ -187,7 +187,7 @@ def test_export_ssp_carries_the_switching_controller(exported, tmp_path):
 
 
 def test_mirrors_match_the_c_headers(tmp_path):
-    check_layout(MIRRORS, "ssw_sampler.h", controller_sources().src, tmp_path)
+    check_layout(MIRRORS, HEADERS, controller_sources().src, tmp_path)
     assert len(list(tmp_path.glob("layout-*.ok"))) == 1  # checked now, not a stale marker
 
 

@@ -24,6 +24,8 @@ from helpers.jacobians import central_jacobian, point
 from fmu_ctrl.cli.main import main
 from fmu_ctrl.compiled.controller import OK, CompiledController, doubles, load_library
 from fmu_ctrl.compiled.controller import npid_parameters as c_parameters
+from fmu_ctrl.compiled.layout import scratch_size, terms_size
+from fmu_ctrl.compiled.mirrors import NpidLaw
 from fmu_ctrl.controllers.jacobian import controller_jacobian, zeta_drive_and_slope
 from fmu_ctrl.controllers.nussbaum import count_sign_changes, zeta2_cos
 from fmu_ctrl.controllers.nussbaum_pid import NussbaumPID
@@ -33,7 +35,7 @@ from fmu_ctrl.export.controller_fmu import export_controller
 from fmu_ctrl.fmu.plant import open_plant
 from fmu_ctrl.scenario.scenario import load_scenario
 from fmu_ctrl.sim.continuous import ClosedLoop
-from fmu_ctrl.sim.continuous_compiled import CompiledClosedLoop, NpidLaw, closed_loop
+from fmu_ctrl.sim.continuous_compiled import CompiledClosedLoop, closed_loop
 from fmu_ctrl.sim.master import build_controller, simulate
 
 TOLERANCE = 1e-12
@@ -171,7 +173,7 @@ def c_law(c: NussbaumPID, args) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     reference = dataclasses.replace(PAPER.reference, amplitude=q_ref, offset=np.zeros(n))
     parameters, arrays = c_parameters(c, reference)
     q_in, qd_in = doubles(q.tolist()), doubles((qd - qd_ref).tolist())
-    u, terms, scratch = doubles(n), doubles(9 * n + 5), doubles(4 * n + c.rbf.nodes)
+    u, terms, scratch = doubles(n), doubles(terms_size(n)), doubles(scratch_size(n, c.rbf.nodes))
     law = NpidLaw(parameters, ctypes.cast(q_in, POINTER(c_double)),
                   ctypes.cast(qd_in, POINTER(c_double)), ctypes.cast(q_in, POINTER(c_double)), n,
                   ctypes.cast(u, POINTER(c_double)), terms, scratch)  # fmt: skip
