@@ -50,6 +50,8 @@ EQUATION_SOURCES = ("npid_deployment.c", "npid_deployment.h", "nussbaum_pid.c", 
 SAMPLER_SOURCES = ("npid_sampler.c", "npid_sampler.h")
 #: The continuous-time law of continuous mode (fmu_ctrl/sim/continuous_compiled.py).
 LAW_SOURCES = ("npid_law.c", "npid_law.h")
+#: The known-sign PID baseline's sampler (fmu_ctrl/compiled/known_sign.py).
+KNOWN_SIGN_SOURCES = ("kps_sampler.c", "kps_sampler.h")
 #: Whole chunks of the sampled loop (fmu_ctrl/compiled/loop.py).
 LOOP_SOURCES = ("npid_loop.c", "npid_loop.h")
 #: The sign-switching PID's equations and its sampler glue (fmu_ctrl/compiled/switching.py).
@@ -68,7 +70,7 @@ def source_files() -> list[Path]:
     """Return the C files the shared library is built from, sorted by name."""
     src = controller_sources().src
     names = (*EQUATION_SOURCES, *SAMPLER_SOURCES, *LAW_SOURCES, *SWITCHING_EQUATION_SOURCES,
-             *SWITCHING_SAMPLER_SOURCES, *LOOP_SOURCES)  # fmt: skip
+             *SWITCHING_SAMPLER_SOURCES, *KNOWN_SIGN_SOURCES, *LOOP_SOURCES)  # fmt: skip
     return sorted(src / name for name in names)
 
 

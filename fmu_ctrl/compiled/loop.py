@@ -27,6 +27,10 @@ from fmu_ctrl.fmu.raw_fmi import LoopHandover
  STEP_FAILED, STOPPED) = range(9)  # fmt: skip
 #: Velocity estimators in C (``NPID_MEASURED`` ...), by the scenario's kind.
 ESTIMATORS = {None: 0, "backward_difference": 1, "filtered_derivative": 2}
+#: Steps of the first chunk; then each chunk is sized to take about CHUNK_SECONDS.
+FIRST_CHUNK, CHUNK_SECONDS, MAX_CHUNK = 64, 0.005, 1 << 20
+#: The beat callback's calls are kept about this far apart (at most MAX_BEAT_EVERY doSteps).
+BEAT_SECONDS, MAX_BEAT_EVERY = 0.001, 4096
 #: Rows the buffer holds; a chunk stops early when it is full.
 ROW_CAPACITY = 1024
 
@@ -161,3 +165,12 @@ class ChunkLoop:
         """Have C call ``beat(calls)`` after fmi2DoStep calls (every ``beat_every``: 1 at first)."""
         self._beat = BEAT(beat)  # kept alive while C may call it
         self.loop.beat, self.loop.beat_every = self._beat, 1
+
+
+def next_chunk(chunk: int, seconds: float) -> int:
+    """Return the next chunk's steps, doubled or halved toward CHUNK_SECONDS (never the results)."""
+    if seconds < 0.5 * CHUNK_SECONDS:
+        return min(2 * chunk, MAX_CHUNK)
+    if seconds > 2.0 * CHUNK_SECONDS:
+        return max(chunk // 2, 1)
+    return chunk

@@ -3,7 +3,7 @@
 The one place the C layouts are written down on the Python side: the structs of
 ``controller_fmu/src`` (``nussbaum_pid.h``, ``npid_deployment.h``,
 ``npid_sampler.h``, ``sign_switching.h``, ``ssw_sampler.h``, ``npid_law.h``,
-``npid_loop.h``) and the numbers C and Python both use.  :func:`check_mirrors`
+``npid_loop.h``, ``kps_sampler.h``) and the numbers C and Python both use.  :func:`check_mirrors`
 has the C compiler compare every field's offset, every struct's size, the terms
 array's positions and those numbers with the headers
 (:mod:`fmu_ctrl.compiled.layout`); :func:`fmu_ctrl.compiled.controller.library_path`
@@ -228,13 +228,38 @@ class NpidLoop(Structure):
     ]
 
 
+class KpsSampler(Structure):
+    """Mirror of ``KpsSampler`` in ``kps_sampler.h``."""
+
+    _fields_ = [
+        ("gamma", c_double),
+        ("gain", c_double),
+        ("directions", Doubles),
+        ("reference", NpidParameters),
+        ("period", c_double),
+        ("max_abs_u", c_double),
+        ("max_zeta", c_double),
+        ("delay", c_int),
+        ("advance", c_int),
+        ("q", Doubles),
+        ("qd", Doubles),
+        ("u_out", Doubles),
+        ("u_held", Doubles),
+        ("xi", Doubles),
+        ("dxi", Doubles),
+        ("terms", Doubles),
+        ("measured", Doubles),
+        ("n_measured", c_int),
+    ]
+
+
 #: Every mirror with its C name, and the headers that declare them all.
 MIRRORS: tuple[Mirror, ...] = tuple(
     (mirror, mirror.__name__)
     for mirror in (NpidParameters, NpidDeployment, NpidDeploymentState, NpidSampler,
-                   SswParameters, SswSampler, NpidLaw, NpidLoop)
+                   SswParameters, SswSampler, NpidLaw, NpidLoop, KpsSampler)
 )  # fmt: skip
-HEADERS = ("npid_sampler.h", "ssw_sampler.h", "npid_law.h", "npid_loop.h")
+HEADERS = ("npid_sampler.h", "ssw_sampler.h", "npid_law.h", "npid_loop.h", "kps_sampler.h")
 
 
 def check_mirrors(include: Path, cache: Path) -> None:

@@ -31,19 +31,25 @@ from fmu_ctrl.compiled.controller import (
     compiler_available,
     library_path,
 )
+from fmu_ctrl.compiled.known_sign import CompiledKnownSignPID
 from fmu_ctrl.compiled.layout import placed_row, row_positions
 from fmu_ctrl.compiled.loop import (
+    BEAT_SECONDS,
     CHUNK_DONE,
     COMMAND,
     FINISHED,
+    FIRST_CHUNK,
     GET_FAILED,
+    MAX_BEAT_EVERY,
     NONFINITE,
     SET_FAILED,
     STEP_FAILED,
     STOPPED,
     ChunkLoop,
+    next_chunk,
 )
 from fmu_ctrl.compiled.switching import CompiledSwitchingPID
+from fmu_ctrl.controllers.baselines import KnownSignPID
 from fmu_ctrl.controllers.deployment import deployment_column_names
 from fmu_ctrl.controllers.nussbaum_pid import NussbaumPID
 from fmu_ctrl.controllers.sign_switching import SignSwitchingPID
@@ -122,10 +128,12 @@ _FELL_BACK: list[bool] = []
 
 def python_only_feature(scenario: Scenario) -> str:
     """Return what of the scenario only the Python path implements, or ``""``."""
-    kind = scenario.controller.type
-    if kind == "sign_switching_pid" and scenario.simulation.mode == "continuous":
+    kind, mode = scenario.controller.type, scenario.simulation.mode
+    if kind == "sign_switching_pid" and mode == "continuous":
         return "sign_switching_pid in continuous mode (its switch events are located in Python)"
-    if kind not in ("nussbaum_pid", "sign_switching_pid"):
+    if kind == "known_sign_pid" and mode == "continuous":
+        return "known_sign_pid in continuous mode (its C twin is a sampler)"
+    if kind not in ("nussbaum_pid", "sign_switching_pid", "known_sign_pid"):
         return f"baseline controller ({kind})"
     if scenario.plant.measurement_noise is not None:
         return "measurement noise (plant.measurement_noise)"
@@ -138,6 +146,14 @@ def violation(code: int, scenario: Scenario) -> str:
     if code == U_EXCEEDED:
         return f"|u| exceeded {limits.max_abs_u:g}"
     return f"|zeta| exceeded {limits.max_zeta:g}"
+
+
+#: The C twin of each controller the compiled sampled loops run.
+COMPILED_CONTROLLERS: dict[type, type[CompiledController]] = {
+    NussbaumPID: CompiledController,
+    SignSwitchingPID: CompiledSwitchingPID,
+    KnownSignPID: CompiledKnownSignPID,
+}
 
 
 def compiled_columns(scenario: Scenario, torques: bool) -> list[str]:
@@ -169,10 +185,7 @@ class CompiledSampledRun:
         self.h = float(sim.period)
         # The deployment layer's bound on K comes from the design review, as for the Python path.
         law = deployed_controller(scenario, controller)
-        kind = (
-            CompiledSwitchingPID if isinstance(controller, SignSwitchingPID) else CompiledController
-        )
-        self.compiled = kind(
+        self.compiled = COMPILED_CONTROLLERS[type(controller)](
             controller, scenario.reference, self.h, sim.limits.max_abs_u, sim.limits.max_zeta,
             sim.one_sample_delay, law.deployment if law else None,
             law.gain_bound if law else math.inf,
@@ -407,22 +420,9 @@ class CompiledSampledRun:
         return ""
 
 
-#: Steps of the first chunk; then each chunk is sized to take about CHUNK_SECONDS.
-FIRST_CHUNK, CHUNK_SECONDS, MAX_CHUNK = 64, 0.005, 1 << 20
-#: The beat callback's calls are kept about this far apart (at most MAX_BEAT_EVERY doSteps).
-BEAT_SECONDS, MAX_BEAT_EVERY = 0.001, 4096
 #: Set (to anything) to run the per-step loops instead of the chunks (to compare them).
 PER_STEP_ENV = "FMU_CTRL_PER_STEP_LOOP"
 FILTERED = "filtered_derivative"
-
-
-def next_chunk(chunk: int, seconds: float) -> int:
-    """Return the next chunk's steps, doubled or halved toward CHUNK_SECONDS (never the results)."""
-    if seconds < 0.5 * CHUNK_SECONDS:
-        return min(2 * chunk, MAX_CHUNK)
-    if seconds > 2.0 * CHUNK_SECONDS:
-        return max(chunk // 2, 1)
-    return chunk
 
 
 def run_sampled_compiled(

@@ -9,12 +9,13 @@ from helpers import ROOT
 from helpers.fault_runs import fault_scenario
 
 from fmu_ctrl.compiled import loop as chunk_module
+from fmu_ctrl.compiled.loop import CHUNK_SECONDS, MAX_CHUNK, next_chunk
 from fmu_ctrl.isolation.heartbeat import heartbeat
 from fmu_ctrl.outputs.write import results_csv
 from fmu_ctrl.scenario.scenario import load_scenario
 from fmu_ctrl.sim import sampled_compiled
 from fmu_ctrl.sim.master import simulate
-from fmu_ctrl.sim.sampled_compiled import PER_STEP_ENV, next_chunk
+from fmu_ctrl.sim.sampled_compiled import PER_STEP_ENV
 
 H = 2e-4
 
@@ -143,5 +144,5 @@ def test_chunks_grow_and_shrink_toward_their_wall_time_and_stay_in_bounds():
     assert next_chunk(64, 0.0) == 128
     assert next_chunk(64, 1.0) == 32
     assert next_chunk(1, 1.0) == 1
-    assert next_chunk(sampled_compiled.MAX_CHUNK, 0.0) == sampled_compiled.MAX_CHUNK
-    assert next_chunk(64, sampled_compiled.CHUNK_SECONDS) == 64
+    assert next_chunk(MAX_CHUNK, 0.0) == MAX_CHUNK
+    assert next_chunk(64, CHUNK_SECONDS) == 64

@@ -1,0 +1,117 @@
+"""The known-sign PID baseline in C (kps_sampler.c) against the Python KnownSignPID: every term to
+1e-12 at every sample, taken by ``auto`` in sampled mode, and run by the loop in C."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from helpers import ROOT
+
+from fmu_ctrl.compiled.controller import OK
+from fmu_ctrl.compiled.known_sign import CompiledKnownSignPID
+from fmu_ctrl.controllers.baselines import KnownSignPID
+from fmu_ctrl.exceptions import InputError
+from fmu_ctrl.fmu.plant import open_plant
+from fmu_ctrl.outputs.write import results_csv
+from fmu_ctrl.scenario.scenario import load_scenario
+from fmu_ctrl.sim.master import build_controller, simulate
+from fmu_ctrl.sim.sampled_compiled import PER_STEP_ENV
+
+TOLERANCE = 1e-12
+
+
+def known_sign(tmp_path: Path, direction, kappa, implementation="auto", mode="sampled",
+               interface="co_simulation", **simulation) -> Path:  # fmt: skip
+    doc = json.loads((ROOT / "scenarios" / "paper.json").read_text())
+    doc["controller"] = {"type": "known_sign_pid", "gamma": 0.8, "gain": 40.0}
+    if direction is not None:
+        doc["controller"]["direction"] = direction
+    doc["plant"].update(interface=interface, kappa=kappa)
+    doc["simulation"] = {"mode": mode, "period": 1e-3, "stop_time": 1.0, "output_interval": 0.01,
+                         "controller_implementation": implementation, **simulation}  # fmt: skip
+    path = tmp_path / f"known-sign-{len(list(tmp_path.iterdir()))}.json"
+    path.write_text(json.dumps(doc))
+    return path
+
+
+SIGNS = [
+    pytest.param(None, [[1.0, 0.0], [0.0, 1.0]], id="told-by-kappa"),
+    pytest.param([1, -1], [[1.0, 0.0], [0.0, -1.0]], id="per-joint"),
+    pytest.param(-1, [[-1.5, 0.2], [0.0, -0.8]], id="negative"),
+]
+
+
+@pytest.mark.parametrize(("direction", "kappa"), SIGNS)
+def test_every_term_equals_python_at_every_sample(tmp_path, direction, kappa):
+    """Both controllers see the same measurements; each keeps its own state over the run."""
+    scenario = load_scenario(known_sign(tmp_path, direction, kappa))
+    python = build_controller(scenario)
+    assert isinstance(python, KnownSignPID)
+    h, n = scenario.simulation.period, scenario.joints
+    compiled = CompiledKnownSignPID(python, scenario.reference, h, np.inf, np.inf)
+    xi = python.initial_state().tolist()
+    worst = 0.0
+    with open_plant(scenario.plant, n, "sampled") as plant:
+        for k in range(400):
+            t = k * h
+            measured = plant.read_outputs()
+            q, qd = measured[:n], measured[n : 2 * n]
+            q_ref, qd_ref = scenario.reference.evaluate_floats(t)
+            terms = python.terms(xi, q, qd, q_ref, qd_ref)
+            compiled.q[:], compiled.qd[:] = q, qd
+            assert compiled.sample(t) == OK
+            c = compiled.terms[:]
+            expected = [*q_ref, *qd_ref, *terms.e, *terms.e_dot, *terms.psi, *terms.u,
+                        *terms.u_p, *terms.u_i, *terms.u_d, terms.zeta, terms.nussbaum,
+                        terms.kappa_delta, terms.effective_gain, terms.psi_hat_norm]  # fmt: skip
+            worst = max(worst, max(abs(a - b) for a, b in zip(c, expected, strict=True)))
+            xi = [a + h * b for a, b in zip(xi, terms.state_derivative.tolist(), strict=True)]
+            np.testing.assert_allclose(compiled.xi[: len(xi)], xi, rtol=0, atol=TOLERANCE)
+            plant.set_inputs(terms.u.tolist())
+            plant.do_step(t, h)
+    assert worst <= TOLERANCE
+
+
+@pytest.mark.parametrize(("direction", "kappa"), SIGNS)
+def test_auto_runs_it_compiled_and_the_rows_equal_python(tmp_path, direction, kappa):
+    runs = {}
+    for implementation in ("python", "auto"):
+        runs[implementation] = simulate(load_scenario(known_sign(tmp_path, direction, kappa,
+                                                                 implementation)))  # fmt: skip
+    assert runs["auto"].controller_implementation == "compiled"
+    assert runs["python"].controller_implementation == "python"
+    python, auto = runs["python"].data, runs["auto"].data
+    assert python.dtype.names == auto.dtype.names and len(python) == len(auto) == 101
+    for name in python.dtype.names:
+        np.testing.assert_allclose(auto[name], python[name], rtol=0, atol=TOLERANCE, err_msg=name)
+    assert runs["python"].status == runs["auto"].status == "ok"
+
+
+def test_the_loop_in_c_and_the_per_step_loop_write_the_same_csv(tmp_path, monkeypatch):
+    path = known_sign(tmp_path, [1, -1], [[1.0, 0.0], [0.0, -1.0]], "compiled", substeps=2,
+                      one_sample_delay=True)  # fmt: skip
+    chunks = simulate(load_scenario(path))
+    monkeypatch.setenv(PER_STEP_ENV, "1")
+    steps = simulate(load_scenario(path))
+    assert results_csv(chunks.data) == results_csv(steps.data)
+
+
+def test_a_wrong_sign_diverges_at_the_same_step_as_python(tmp_path):
+    ends = {}
+    for implementation in ("python", "compiled"):
+        path = known_sign(tmp_path, [1, 1], [[1.0, 0.0], [0.0, -1.0]], implementation,
+                          stop_time=20.0, limits={"max_abs_u": 200.0})  # fmt: skip
+        result = simulate(load_scenario(path))
+        ends[implementation] = (result.status, result.message, len(result.data))
+    assert ends["python"] == ends["compiled"] and ends["python"][0] == "diverged"
+
+
+def test_compiled_in_continuous_mode_says_it_has_no_c_twin_there(tmp_path):
+    path = known_sign(tmp_path, None, [[1.0, 0.0], [0.0, 1.0]], "compiled", mode="continuous",
+                      interface="model_exchange")  # fmt: skip
+    doc = json.loads(path.read_text())
+    del doc["simulation"]["period"]
+    path.write_text(json.dumps(doc))
+    with pytest.raises(InputError, match="known_sign_pid in continuous mode"):
+        simulate(load_scenario(path))
