@@ -91,10 +91,13 @@ def test_a_daemon_forked_by_the_fmu_does_not_outlive_the_run(tmp_path, fault_fmu
 
 
 def test_the_wall_time_limit_holds_inside_one_co_simulation_period(tmp_path, fault_fmu, capsys):
-    """A million doStep calls per period, a 1 s budget: stopped inside the first period."""
+    """1000 doStep calls of 20 ms per period (20 s), a 1 s budget: stopped inside the first period.
+
+    (A million calls of a fast FMU no longer outlast 1 s: the compiled loop runs them in C.)
+    """
     scenario = fault_scenario(
-        tmp_path, fault_fmu("none", "cs"), stop_time=1.0, mode="sampled", period=0.5,
-        output_interval=0.5, substeps=1_000_000, limits={"max_wall_time": 1.0},
+        tmp_path, fault_fmu("slow", "cs"), stop_time=1.0, mode="sampled", period=0.5,
+        output_interval=0.5, substeps=1000, limits={"max_wall_time": 1.0},
     )  # fmt: skip
     assert main(["simulate", str(scenario), "--quiet", "--no-isolate"]) == 1
     rows, summary = results(tmp_path)
