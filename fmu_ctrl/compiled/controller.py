@@ -19,17 +19,26 @@ import math
 import os
 import subprocess
 import tempfile
-from ctypes import POINTER, Structure, byref, c_double, c_int, c_long
+from ctypes import POINTER, byref, c_double, c_int, c_long
 from pathlib import Path
 
 from fmu_ctrl.builtin.build import build_platform, c_compiler
 from fmu_ctrl.builtin.c_sources import controller_sources, read_sources
+from fmu_ctrl.compiled.deployment import deployment_parameters
+from fmu_ctrl.compiled.layout import Doubles, scratch_size, terms_size
+from fmu_ctrl.compiled.mirrors import (
+    NUSSBAUM_NUMBERS,
+    NpidDeployment,
+    NpidDeploymentState,
+    NpidParameters,
+    NpidSampler,
+    check_mirrors,
+)
 from fmu_ctrl.controllers.deployment import (
-    ANTI_WINDUP,
-    DISCRETIZATIONS,
     BoundCounts,
     Deployment,
     bounds_summary,
+    deployment_column_names,
 )
 from fmu_ctrl.controllers.nussbaum import NUSSBAUM_FUNCTIONS
 from fmu_ctrl.controllers.nussbaum_pid import NussbaumPID
@@ -40,7 +49,11 @@ from fmu_ctrl.exceptions import BuildError
 EQUATION_SOURCES = ("npid_deployment.c", "npid_deployment.h", "nussbaum_pid.c", "nussbaum_pid.h")
 SAMPLER_SOURCES = ("npid_sampler.c", "npid_sampler.h")
 #: The continuous-time law of continuous mode (fmu_ctrl/sim/continuous_compiled.py).
-LAW_SOURCES = ("npid_law.c",)
+LAW_SOURCES = ("npid_law.c", "npid_law.h")
+#: The known-sign PID baseline's sampler (fmu_ctrl/compiled/known_sign.py).
+KNOWN_SIGN_SOURCES = ("kps_sampler.c", "kps_sampler.h")
+#: Whole chunks of the sampled loop (fmu_ctrl/compiled/loop.py).
+LOOP_SOURCES = ("npid_loop.c", "npid_loop.h")
 #: The sign-switching PID's equations and its sampler glue (fmu_ctrl/compiled/switching.py).
 SWITCHING_EQUATION_SOURCES = ("sign_switching.c", "sign_switching.h", "switching_deployment.c",
                               "switching_deployment.h")  # fmt: skip
@@ -49,148 +62,15 @@ SWITCHING_SAMPLER_SOURCES = ("ssw_sampler.c", "ssw_sampler.h")
 # No FMA contraction: the C products and sums must round as Python's do.
 CFLAGS = ("-std=c99", "-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-ffp-contract=off")
 
-#: Number of each Nussbaum function in the C code (the FMU's ``nussbaum`` parameter).
-NUSSBAUM_NUMBERS: dict[str, int] = {name: i + 1 for i, name in enumerate(NUSSBAUM_FUNCTIONS)}
-
-#: Numbers of the anti-windup schemes and discretisations in C (``NPID_AW_*``, ``NPID_EULER``).
-ANTI_WINDUP_NUMBERS: dict[str, int] = {"none": 1, "conditional": 2, "freeze": 3}
-DISCRETIZATION_NUMBERS: dict[str, int] = {"euler": 1, "exact": 2}
-assert set(ANTI_WINDUP_NUMBERS) == set(ANTI_WINDUP)
-assert set(DISCRETIZATION_NUMBERS) == set(DISCRETIZATIONS)
-
 #: Return codes of ``npid_sample``.
 OK, NONFINITE_MEASUREMENT, U_EXCEEDED, ZETA_EXCEEDED = 0, 1, 2, 3
-
-Doubles = POINTER(c_double)
-
-
-class NpidParameters(Structure):
-    """Mirror of ``NpidParameters`` in ``nussbaum_pid.h``."""
-
-    _fields_ = [
-        ("joints", c_int),
-        ("nodes", c_int),
-        ("nussbaum", c_int),
-        ("gamma", c_double),
-        ("k_delta", c_double),
-        ("alpha", c_double),
-        ("adaptation_gain", c_double),
-        ("sigma", c_double),
-        ("centres", Doubles),
-        ("width", c_double),
-        ("amplitude", Doubles),
-        ("omega", Doubles),
-        ("phase", Doubles),
-        ("offset", Doubles),
-        ("zeta_dead_zone", c_double),
-    ]
-
-
-class NpidDeployment(Structure):
-    """Mirror of ``NpidDeployment`` in ``npid_deployment.h`` (0 = a bound not given)."""
-
-    _fields_ = [
-        ("gain_bound", c_double),
-        ("u_max", Doubles),
-        ("rate_max", Doubles),
-        ("anti_windup", c_int),
-        ("discretization", c_int),
-        ("zeta_leak", c_double),
-        ("zeta_rate_max", c_double),
-        ("zeta_torque_scale", c_double),
-        ("zeta_dead_zone", c_double),
-        ("freeze_release", c_double),
-        ("soft_start", c_double),
-    ]
-
-
-class NpidDeploymentState(Structure):
-    """Mirror of ``NpidDeploymentState`` in ``npid_deployment.h``."""
-
-    _fields_ = [
-        ("u_last", Doubles),
-        ("e_last", Doubles),
-        ("has_e_last", c_int),
-        ("integrated", POINTER(c_int)),
-        ("guard_engaged", c_int),
-        ("psi_sq_at_guard", c_double),
-        ("u_cmd", Doubles),
-        ("at_limit", Doubles),
-        ("guard", c_double),
-        ("k_applied", c_double),
-        ("steps", c_long),
-        ("guard_steps", c_long),
-        ("saturated", POINTER(c_long)),
-        ("rate_limited", POINTER(c_long)),
-    ]
-
-
-def deployment_parameters(deployment: Deployment, gain_bound: float, joints: int) -> dict:
-    """Return the C layer's parameters of `deployment` (0 for a bound not given).
-
-    Parameters
-    ----------
-    deployment : Deployment
-    gain_bound : float
-        The enforced bound on K (``math.inf`` for none), as
-        :func:`fmu_ctrl.controllers.deployment.enforced_gain_bound` returns it.
-    joints : int
-
-    Returns
-    -------
-    dict
-        Field name of ``NpidDeployment`` -> value (per-joint limits as lists).
-    """
-    d = deployment
-
-    def given(value: float | None) -> float:
-        return 0.0 if value is None else float(value)
-
-    return {
-        "gain_bound": float(gain_bound),
-        "u_max": list(d.u_max) if d.u_max is not None else [0.0] * joints,
-        "rate_max": list(d.rate_max) if d.rate_max is not None else [0.0] * joints,
-        "anti_windup": ANTI_WINDUP_NUMBERS[d.anti_windup],
-        "discretization": DISCRETIZATION_NUMBERS[d.discretization],
-        "zeta_leak": float(d.zeta_leak),
-        "zeta_rate_max": given(d.zeta_rate_max),
-        "zeta_torque_scale": given(d.zeta_torque_scale),
-        "zeta_dead_zone": float(d.zeta_dead_zone),
-        "freeze_release": given(d.freeze_release),
-        "soft_start": float(d.soft_start),
-    }
-
-
-class NpidSampler(Structure):
-    """Mirror of ``NpidSampler`` in ``npid_sampler.h``."""
-
-    _fields_ = [
-        ("p", NpidParameters),
-        ("period", c_double),
-        ("max_abs_u", c_double),
-        ("max_zeta", c_double),
-        ("delay", c_int),
-        ("advance", c_int),
-        ("q", Doubles),
-        ("qd", Doubles),
-        ("u_out", Doubles),
-        ("u_held", Doubles),
-        ("xi", Doubles),
-        ("dxi", Doubles),
-        ("terms", Doubles),
-        ("scratch", Doubles),
-        ("measured", Doubles),
-        ("n_measured", c_int),
-        ("deployment", POINTER(NpidDeployment)),
-        ("deployed", POINTER(NpidDeploymentState)),
-    ]
 
 
 def source_files() -> list[Path]:
     """Return the C files the shared library is built from, sorted by name."""
     src = controller_sources().src
     names = (*EQUATION_SOURCES, *SAMPLER_SOURCES, *LAW_SOURCES, *SWITCHING_EQUATION_SOURCES,
-             *SWITCHING_SAMPLER_SOURCES)  # fmt: skip
+             *SWITCHING_SAMPLER_SOURCES, *KNOWN_SIGN_SOURCES, *LOOP_SOURCES)  # fmt: skip
     return sorted(src / name for name in names)
 
 
@@ -217,9 +97,11 @@ def library_path() -> Path:
         If there is no C compiler or compilation fails.
     """
     _, suffix = build_platform()
-    target = controller_sources().build / f"libnussbaum_pid-{_source_hash()[:12]}{suffix}"
+    sources = controller_sources()
+    target = sources.build / f"libnussbaum_pid-{_source_hash()[:12]}{suffix}"
     if not target.is_file():
         _compile_library(target)
+    check_mirrors(sources.src, target.parent)  # cached: the compiler runs once per change
     return target
 
 
@@ -254,7 +136,13 @@ _LIBRARIES: dict[Path, ctypes.CDLL] = {}
 
 
 def load_library() -> ctypes.CDLL:
-    """Return the loaded controller library (loaded once per process)."""
+    """Return the loaded controller library (loaded once per process).
+
+    Raises
+    ------
+    BuildError
+        If the library cannot be built or a mirror or constant differs from C.
+    """
     path = library_path()
     if path not in _LIBRARIES:
         library = ctypes.CDLL(str(path))
@@ -344,8 +232,8 @@ class CompiledController:
         self.q, self.qd = doubles(n), doubles(n)
         self.u, self.u_held = doubles(n), doubles(n)
         self.xi = doubles(controller.initial_state().tolist())
-        self.dxi, self.terms = doubles(len(self.xi)), doubles(9 * n + 5)
-        self._scratch = doubles(4 * n + nodes)
+        self.dxi, self.terms = doubles(len(self.xi)), doubles(terms_size(n))
+        self._scratch = doubles(scratch_size(n, nodes))
         self._sampler = NpidSampler(
             parameters, period, max_abs_u, max_zeta, int(delay), 1,
             self.q, self.qd, self.u, self.u_held, self.xi, self.dxi, self.terms, self._scratch,
@@ -375,10 +263,30 @@ class CompiledController:
         self._sampler.deployed = ctypes.pointer(self.deployed)
         self.gain_bound = gain_bound
 
+    #: The controller's own results columns, which C writes after the Nussbaum PID's terms.
+    own_columns: tuple[str, ...] = ()
+
+    def deployment_sources(self) -> dict[str, int]:
+        """Return the address of each of the layer's results columns, by name (none if off)."""
+        s, n = self.deployed, self.joints
+        if s is None:
+            return {}
+        at = ctypes.addressof
+        values = [at(s.u_cmd.contents) + 8 * i for i in range(n)]
+        values += [at(s.at_limit.contents) + 8 * i for i in range(n)]
+        values += [at(s) + getattr(NpidDeploymentState, f).offset for f in ("guard", "k_applied")]
+        return dict(zip(deployment_column_names(n), values, strict=True))
+
     def deployment_row(self) -> list[float]:
         """Return the layer's results columns of the last sample (``deployment_column_names``)."""
-        s, n = self.deployed, self.joints
-        return [*s.u_cmd[:n], *s.at_limit[:n], s.guard, s.k_applied]
+        return [c_double.from_address(a).value for a in self.deployment_sources().values()]
+
+    def handover(self) -> tuple[int, int, ctypes._Pointer]:
+        """Return what a C loop calls: the sample function, its sampler, the advance flag."""
+        sampler = self._sampler
+        advance = c_int.from_address(ctypes.addressof(sampler) + type(sampler).advance.offset)
+        return (ctypes.cast(self._sample, ctypes.c_void_p).value, ctypes.addressof(sampler),
+                ctypes.pointer(advance))  # fmt: skip
 
     def deployment_summary(self) -> dict:
         """Return the enforced bound and the fractions of samples at each bound (the summary's)."""

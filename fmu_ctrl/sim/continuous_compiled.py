@@ -21,18 +21,20 @@ from __future__ import annotations
 
 import ctypes
 import math
-from ctypes import POINTER, Structure, byref, c_double, c_int, c_void_p
+from ctypes import POINTER, byref, c_double, c_int, c_void_p
 from typing import cast
 
 import numpy as np
 
-from fmu_ctrl.compiled.controller import (
+from fmu_ctrl.compiled.controller import doubles, load_library, npid_parameters
+from fmu_ctrl.compiled.layout import (
     Doubles,
-    NpidParameters,
-    doubles,
-    load_library,
-    npid_parameters,
+    placed_row,
+    row_positions,
+    scratch_size,
+    terms_size,
 )
+from fmu_ctrl.compiled.mirrors import NpidLaw
 from fmu_ctrl.controllers.jacobian import ControllerJacobian, controller_blocks
 from fmu_ctrl.controllers.nussbaum import NUSSBAUM_FUNCTIONS
 from fmu_ctrl.controllers.nussbaum_pid import NussbaumPID
@@ -44,22 +46,8 @@ from fmu_ctrl.fmu.raw_fmi import LAST_GOOD_STATUS, raw_calls_apply, raw_model_ex
 from fmu_ctrl.isolation.heartbeat import beat
 from fmu_ctrl.scenario.scenario import Scenario
 from fmu_ctrl.sim.continuous import ClosedLoop
-from fmu_ctrl.sim.sampled_compiled import compiled_controller_chosen, compiled_row
-
-
-class NpidLaw(Structure):
-    """Mirror of ``NpidLaw`` in ``npid_law.c``."""
-
-    _fields_ = [
-        ("p", NpidParameters),
-        ("q", Doubles),
-        ("qd", Doubles),
-        ("measured", Doubles),
-        ("n_measured", c_int),
-        ("u_out", Doubles),
-        ("terms", Doubles),
-        ("scratch", Doubles),
-    ]
+from fmu_ctrl.sim.recording import ColumnLayout
+from fmu_ctrl.sim.sampled_compiled import compiled_controller_chosen
 
 
 def compiled_loop_applies(plant: PlantFMU, controller: object, filtered: bool) -> bool:
@@ -118,8 +106,10 @@ class CompiledClosedLoop(ClosedLoop):
         self._p_dx = ctypes.cast(dy_at, Doubles)
         self._p_dxi = c_void_p(dy_at + 8 * self.nx)
         parameters, self._arrays = npid_parameters(controller, reference)
-        self.terms = doubles(9 * n + 5)
-        self._scratch = doubles(4 * n + controller.rbf.nodes)
+        self.terms = doubles(terms_size(n))
+        self._scratch = doubles(scratch_size(n, controller.rbf.nodes))
+        names = ColumnLayout(n, plant.has_torques).names
+        self._positions = row_positions(names, n, (), plant.has_torques, ())
         y = raw.y
         self._law_args = NpidLaw(
             parameters, ctypes.cast(y, Doubles), ctypes.cast(byref(y, 8 * n), Doubles),
@@ -213,7 +203,8 @@ class CompiledClosedLoop(ClosedLoop):
             self._apply_command()
             self._read_outputs("reading outputs")
             tau = raw.y[2 * n : 3 * n]
-        return compiled_row(t, self.terms[:], measured[:n], measured[n:], tau)
+        values = [t, *self.terms[:], *measured, *(tau or ())]
+        return placed_row(self._positions, values)
 
     def completed_integrator_step(self, t: float, x: np.ndarray) -> None:
         """Tell the FMU an integrator step ended at (t, x), as FMI requires.
