@@ -26,6 +26,7 @@ from fmu_ctrl.cli import (
     inspect,
     simulate,
     sweep,
+    tune,
     validate,
 )
 from fmu_ctrl.exceptions import FmuCtrlError, FmuCtrlWarning, InputError
@@ -35,7 +36,7 @@ from fmu_ctrl.sim.status import EXIT_FAILED, EXIT_INPUT, EXIT_INTERRUPTED
 
 #: The sub-commands, in the order ``--help`` lists them: the one registry of commands.
 COMMANDS = (simulate, inspect, check_gains, validate, sweep, build_plant, export_controller,
-            export_ssp)  # fmt: skip
+            export_ssp, tune)  # fmt: skip
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -1,0 +1,47 @@
+"""The study's figures, as PNG bytes: Optuna's optimization history and parameter importances.
+
+Drawn by :mod:`optuna.visualization.matplotlib`; the importances by Optuna's
+default evaluator (PED-ANOVA, no scikit-learn), which needs at least two
+parameters and a few complete trials: with fewer, that figure is not drawn.
+"""
+
+import io
+import warnings
+
+import matplotlib
+
+matplotlib.use("Agg")  # files only: no display
+import matplotlib.pyplot as plt  # noqa: E402
+import optuna  # noqa: E402
+
+DPI = 110
+
+
+def figure_bytes(axes: object) -> bytes:
+    """Return the figure of Optuna's `axes` as PNG bytes without the software tag, and close it."""
+    figure = getattr(axes, "figure", None) or axes.flat[0].figure  # type: ignore[attr-defined]
+    figure.set_size_inches(7.0, 4.5)
+    figure.tight_layout()
+    buffer = io.BytesIO()
+    figure.savefig(buffer, format="png", dpi=DPI, metadata={"Software": None})
+    plt.close(figure)
+    return buffer.getvalue()
+
+
+def study_figures(study: optuna.Study) -> dict[str, bytes]:
+    """Return ``optimization_history.png`` and, when it can be computed, ``param_importances.png``."""
+    from optuna.visualization.matplotlib import plot_optimization_history, plot_param_importances
+
+    figures = {}
+    with warnings.catch_warnings():  # the matplotlib backend is "experimental" in Optuna
+        warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+        figures["optimization_history.png"] = figure_bytes(plot_optimization_history(study))
+        complete = study.get_trials(states=(optuna.trial.TrialState.COMPLETE,))
+        if len(complete) >= 2 and len(complete[0].params) >= 2:
+            try:
+                axes = plot_param_importances(study)
+            except (RuntimeError, ValueError):  # e.g. every trial has the same value
+                plt.close("all")
+            else:
+                figures["param_importances.png"] = figure_bytes(axes)
+    return figures
