@@ -40,7 +40,8 @@ PURE_MAY_IMPORT = frozenset({"exceptions"})
 CONFINED = {
     "fmpy": frozenset({"fmu"}),
     "control": frozenset({"review.stability"}),
-    "matplotlib": frozenset({"outputs.plots", "review.plots", "sweep.plots"}),
+    "matplotlib": frozenset({"outputs.plots", "review.plots", "sweep.plots", "tune.plots"}),
+    "optuna": frozenset({"tune"}),
     "ctypes": frozenset({"fmu", "compiled", "process"}),
 }
 #: Imports that break a rule above and are known: fixed in step 2 of issue 20

@@ -27,8 +27,12 @@ def add_parser(commands: Commands) -> None:
     tune.add_argument("--workers", type=positive_int, help="local processes (default: CPU count)")
     tune.add_argument("--dask", metavar="ADDRESS", help="run on a Dask scheduler, tcp://host:8786")
     tune.add_argument("--resume", action="store_true", help="continue the study stored in --out")
-    tune.add_argument("--trials", type=positive_int, metavar="N",
-                      help="end this invocation at N trials (whole batches; default: the file's)")
+    tune.add_argument(
+        "--trials",
+        type=positive_int,
+        metavar="N",
+        help="end this invocation at N trials (whole batches; default: the file's)",
+    )
     tune.add_argument("--quiet", action="store_true", help="no progress, no summary")
     tune.add_argument(
         "--isolate", action=argparse.BooleanOptionalAction, default=None,

@@ -213,8 +213,13 @@ def result_row(result: Any, scenario: Any) -> dict[str, Any]:
     }
     if len(data) > 1:
         metrics = tracking_metrics(data)
-        for key in ("max_abs_e_last_quarter", "rms_e_last_quarter", "final_abs_e", "max_abs_u",
-                    "iae"):  # iae: read by fmu-ctrl tune (the journal keeps it, not runs.csv)
+        for key in (
+            "max_abs_e_last_quarter",
+            "rms_e_last_quarter",
+            "final_abs_e",
+            "max_abs_u",
+            "iae",
+        ):  # iae: read by fmu-ctrl tune (the journal keeps it, not runs.csv)
             row[key] = max(metrics[key])
         row["peak_abs_e"] = max(metrics["max_abs_e"])
         nussbaum = nussbaum_diagnostics(data)

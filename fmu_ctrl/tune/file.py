@@ -204,7 +204,7 @@ def check_trials(tune: TuneFile, trials: int, where: str) -> None:
     if trials * runs > MAX_RUNS:
         raise ScenarioError(
             tune.source, where,
-            f"{trials} trials x {runs} study scenarios = {trials * runs} runs, more than {MAX_RUNS}",
+            f"{trials} trials x {runs} study scenarios is {trials * runs} runs, over {MAX_RUNS}",
         )  # fmt: skip
 
 
@@ -227,8 +227,9 @@ def check_at_bounds(tune: TuneFile) -> None:
             try:
                 scenario_set(tune, "study", {p.path: value})
             except ScenarioError as exc:
-                raise ScenarioError(tune.source, f"parameters.{p.path}",
-                                    f"{json.dumps(value)} is refused: {exc}") from None
+                raise ScenarioError(
+                    tune.source, f"parameters.{p.path}", f"{json.dumps(value)} is refused: {exc}"
+                ) from None
 
 
 def scenario_set(tune: TuneFile, which: str, params: Mapping[str, Any]) -> Sweep:

@@ -1,4 +1,4 @@
-"""A study's results: ``trials.csv``, ``best_controller.json``, the figures, the review, ``tune.json``.
+"""A study's results: ``trials.csv``, the best controller block, figures, review, ``tune.json``.
 
 ``trials.csv`` depends on the trials only (no times, numbers in their
 shortest round-trip form), so two studies with the same seed, or a resumed
@@ -84,19 +84,32 @@ def summary_document(tune: TuneFile, outcome: TuneOutcome, review: Any) -> dict[
         "format_version": FORMAT_VERSION,
         "name": tune.name,
         "source": tune.source,
-        "objective": {"metric": tune.metric, "aggregate": tune.aggregate,
-                      "penalty": tune.penalty, "constraints": tune.constraints},  # fmt: skip
+        "objective": {
+            "metric": tune.metric,
+            "aggregate": tune.aggregate,
+            "penalty": tune.penalty,
+            "constraints": tune.constraints,
+        },  # fmt: skip
         "sampler": {"type": tune.sampler, "seed": tune.seed, "batch": tune.batch},
-        "trials": {"told": len(complete), "feasible": feasible, "resumed": outcome.resumed,
-                   "interrupted": outcome.interrupted},  # fmt: skip
+        "trials": {
+            "told": len(complete),
+            "feasible": feasible,
+            "resumed": outcome.resumed,
+            "interrupted": outcome.interrupted,
+        },  # fmt: skip
         "scenarios": outcome.counts,
-        "best": None if best is None else {
-            "trial": best.number, "params": best.params,
+        "best": None
+        if best is None
+        else {
+            "trial": best.number,
+            "params": best.params,
             "study": {"objective": best.user_attrs["objective"], "feasible": True},
             "held_out": score_json(outcome.checks.get("best-held_out")),
         },  # fmt: skip
-        "default": {"study": score_json(outcome.checks.get("default-study")),
-                    "held_out": score_json(outcome.checks.get("default-held_out"))},  # fmt: skip
+        "default": {
+            "study": score_json(outcome.checks.get("default-study")),
+            "held_out": score_json(outcome.checks.get("default-held_out")),
+        },  # fmt: skip
         "review": None if review is None else {"passed": review.passed, "report": "review.md"},
         "storage": STUDY_FILES[tune.storage],
     }

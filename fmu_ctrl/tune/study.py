@@ -45,6 +45,8 @@ def quiet_optuna() -> None:
     """Keep Optuna's per-trial log lines and experimental-feature warnings off the terminal."""
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     warnings.filterwarnings("ignore", category=optuna.exceptions.ExperimentalWarning)
+    # Known and meant: CMA-ES is told a penalised value (fmu_ctrl.tune.objective).
+    warnings.filterwarnings("ignore", "Constraints have been set, but CmaEsSampler")
 
 
 def distributions(tune: TuneFile) -> dict[str, BaseDistribution]:
