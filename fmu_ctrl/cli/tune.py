@@ -48,8 +48,6 @@ def study_executor(args: argparse.Namespace) -> tuple[Any, dict[str, Any]]:
     from fmu_ctrl.sweep.executor import DaskExecutor, LocalExecutor
 
     if args.dask is not None:
-        if args.workers is not None:
-            raise InputError("--workers is for local processes: a Dask cluster has its own")
         executor = DaskExecutor(args.dask)
         return executor, {"kind": "dask", "address": args.dask, "workers": executor.workers}
     executor = LocalExecutor(args.workers or os.cpu_count() or 1)
@@ -65,6 +63,8 @@ def run(args: argparse.Namespace) -> int:
     from fmu_ctrl.tune.review import review_best
     from fmu_ctrl.tune.run import tune_directory, tune_study
 
+    if args.dask is not None and args.workers is not None:
+        raise InputError("--workers is for local processes: a Dask cluster has its own")
     tune = load_tune(args.tune)
     if args.trials is not None:
         check_trials(tune, args.trials, "--trials")

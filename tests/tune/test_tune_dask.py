@@ -1,0 +1,35 @@
+"""``fmu-ctrl tune --dask``: trials on a 2-worker Dask cluster are the local ones."""
+
+import pytest
+from conftest import run_cli
+from distributed import LocalCluster
+from tune_cases import study_csv, tune_file
+
+from fmu_ctrl.sweep.executor import DaskExecutor, LocalExecutor
+
+
+@pytest.fixture(scope="module")
+def dask_cluster():
+    """Two real ``dask worker`` processes under nannies."""
+    with LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+    ) as cluster:
+        yield cluster.scheduler_address
+
+
+def test_study_on_dask_gives_the_local_trials(tmp_path, dask_cluster):
+    path = tune_file(tmp_path)
+    local = study_csv(path, tmp_path / "local", LocalExecutor(2))
+    executor = DaskExecutor(dask_cluster)
+    try:
+        assert study_csv(path, tmp_path / "dask", executor) == local
+    finally:
+        executor.close()
+
+
+def test_tune_command_on_dask_writes_the_study(tmp_path, dask_cluster):
+    path = tune_file(tmp_path, trials=2)
+    done = run_cli("tune", path, "-o", tmp_path / "out", "--dask", dask_cluster, "--quiet")
+    assert done.returncode == 0, done.stderr
+    assert (tmp_path / "out" / "trials.csv").read_text().count(",complete,") == 2
+    assert run_cli("tune", path, "--dask", dask_cluster, "--workers", "2").returncode == 2
