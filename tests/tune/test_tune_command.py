@@ -3,8 +3,8 @@
 import json
 
 import pytest
-from conftest import run_cli
-from tune_cases import tune_file
+from helpers import run_cli
+from helpers.tune_cases import tune_file
 
 
 @pytest.fixture(scope="module")

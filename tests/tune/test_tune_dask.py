@@ -1,9 +1,9 @@
 """``fmu-ctrl tune --dask``: trials on a 2-worker Dask cluster are the local ones."""
 
 import pytest
-from conftest import run_cli
 from distributed import LocalCluster
-from tune_cases import study_csv, tune_file
+from helpers import run_cli
+from helpers.tune_cases import study_csv, tune_file
 
 from fmu_ctrl.sweep.executor import DaskExecutor, LocalExecutor
 

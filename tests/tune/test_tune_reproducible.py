@@ -1,7 +1,7 @@
 """A study is a function of its tuning file and seed: rerun, resumed or interrupted, same trials."""
 
 import pytest
-from tune_cases import study_csv, tune_file
+from helpers.tune_cases import study_csv, tune_file
 
 from fmu_ctrl.sweep.executor import LocalExecutor
 from fmu_ctrl.tune.file import load_tune

@@ -6,8 +6,8 @@ from pathlib import Path
 from fmu_ctrl.tune.file import load_tune
 from fmu_ctrl.tune.outputs import trials_csv
 from fmu_ctrl.tune.run import tune_directory, tune_study
+from helpers import SCENARIOS
 
-SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 BASE = SCENARIOS / "unknown_direction_deployed.json"
 #: Half a second of the deployed sign-switching PID: enough to tell gains apart.
 SHORT = {"simulation.stop_time": 0.5, "simulation.output_interval": 0.01}
