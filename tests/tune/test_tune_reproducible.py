@@ -80,3 +80,12 @@ def test_cma_es_study_is_reproducible(tmp_path, executor):
     second = study_csv(tune_file(tmp_path, sampler=cma), tmp_path / "b", executor)
     assert first == second
     assert len(first.decode().splitlines()) == 5
+
+
+def test_sqlite_storage_limited_and_resumed_gives_the_journal_study(
+    tmp_path, executor, uninterrupted
+):
+    path = tune_file(tmp_path, storage="sqlite")
+    study_csv(path, tmp_path / "out", executor, trials=2)
+    assert (tmp_path / "out" / "study.db").is_file()
+    assert study_csv(path, tmp_path / "out", executor, resume=True) == uninterrupted
