@@ -100,6 +100,17 @@ def fault_fmu(tmp_path_factory) -> Callable[..., Path]:
     return make
 
 
+@pytest.fixture(scope="module")
+def dask_cluster() -> Iterator[str]:
+    """Two real ``dask worker`` processes under nannies (daemonic: isolation must cope)."""
+    from distributed import LocalCluster
+
+    with LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+    ) as cluster:
+        yield cluster.scheduler_address
+
+
 #: Each test file's and each test's wall time from the last ``--store-durations`` run,
 #: seconds: the order of collection and the ``slow`` marker come from it, not from a
 #: hand-kept list.

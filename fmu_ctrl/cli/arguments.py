@@ -46,6 +46,16 @@ def add_compile_sources_flag(parser: argparse.ArgumentParser) -> None:
     )  # fmt: skip
 
 
+def add_isolation_flags(parser: argparse.ArgumentParser) -> None:
+    """Add ``--isolate/--no-isolate`` and ``--timeout``: each run's FMU in a watched child."""
+    parser.add_argument(
+        "--isolate", action=argparse.BooleanOptionalAction, default=None,
+        help="each run's FMU in a child process (default: as simulate, on for FMU files)",
+    )  # fmt: skip
+    parser.add_argument("--timeout", type=positive_float, metavar="SECONDS",
+                        help="watchdog of an isolated run (default 60)")  # fmt: skip
+
+
 def add_limit_flags(parser: argparse.ArgumentParser) -> None:
     """Add the ``--max-*`` flags that override ``simulation.limits`` (scenario/bounds.py)."""
     for flag, (key, meaning) in LIMIT_FLAGS.items():

@@ -7,10 +7,10 @@ from pathlib import Path
 
 from fmu_ctrl.cli.arguments import (
     Commands,
+    add_isolation_flags,
     add_set_flag,
     add_verbose_flag,
     cli_overrides,
-    positive_float,
     positive_int,
 )
 from fmu_ctrl.exceptions import InputError
@@ -35,12 +35,7 @@ def add_parser(commands: Commands) -> None:
     talk = sweep.add_mutually_exclusive_group()
     talk.add_argument("--quiet", action="store_true", help="no progress bar, no summary")
     add_verbose_flag(talk, "the sweep's size and every file written")
-    sweep.add_argument(
-        "--isolate", action=argparse.BooleanOptionalAction, default=None,
-        help="each run's FMU in a child process (default: as simulate, on for FMU files)",
-    )  # fmt: skip
-    sweep.add_argument("--timeout", type=positive_float, metavar="SECONDS",
-                       help="watchdog of an isolated run (default 60)")  # fmt: skip
+    add_isolation_flags(sweep)
     sweep.set_defaults(handler=run)
 
 

@@ -10,7 +10,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from fmu_ctrl.cli.arguments import Commands, positive_float, positive_int
+from fmu_ctrl.cli.arguments import Commands, add_isolation_flags, positive_int
 from fmu_ctrl.exceptions import InputError
 from fmu_ctrl.outputs.echo import quote_text
 from fmu_ctrl.sim.status import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK
@@ -34,12 +34,7 @@ def add_parser(commands: Commands) -> None:
         help="end this invocation at N trials (whole batches; default: the file's)",
     )
     tune.add_argument("--quiet", action="store_true", help="no progress, no summary")
-    tune.add_argument(
-        "--isolate", action=argparse.BooleanOptionalAction, default=None,
-        help="each run's FMU in a child process (default: as simulate, on for FMU files)",
-    )  # fmt: skip
-    tune.add_argument("--timeout", type=positive_float, metavar="SECONDS",
-                      help="watchdog of an isolated run (default 60)")  # fmt: skip
+    add_isolation_flags(tune)
     tune.set_defaults(handler=run)
 
 

@@ -3,7 +3,6 @@
 import json
 
 import pytest
-from distributed import LocalCluster
 from helpers.sweep_cases import (
     STALL_TIMEOUT,
     assert_hang_and_segfault_failed_alone,
@@ -13,15 +12,6 @@ from helpers.sweep_cases import (
     small_sweep,
     sweep,
 )
-
-
-@pytest.fixture(scope="module")
-def dask_cluster():
-    """Two real ``dask worker`` processes under nannies (daemonic: isolation must cope)."""
-    with LocalCluster(
-        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
-    ) as cluster:
-        yield cluster.scheduler_address
 
 
 @pytest.fixture

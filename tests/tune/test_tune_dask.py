@@ -1,20 +1,9 @@
 """``fmu-ctrl tune --dask``: trials on a 2-worker Dask cluster are the local ones."""
 
-import pytest
-from distributed import LocalCluster
 from helpers import run_cli
 from helpers.tune_cases import study_csv, tune_file
 
 from fmu_ctrl.sweep.executor import DaskExecutor, LocalExecutor
-
-
-@pytest.fixture(scope="module")
-def dask_cluster():
-    """Two real ``dask worker`` processes under nannies."""
-    with LocalCluster(
-        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
-    ) as cluster:
-        yield cluster.scheduler_address
 
 
 def test_study_on_dask_gives_the_local_trials(tmp_path, dask_cluster):
