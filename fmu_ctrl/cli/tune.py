@@ -111,26 +111,27 @@ def summary_lines(
 
     complete = [t for t in outcome.study.trials if t.value is not None]
     feasible = [t for t in complete if all(v <= 0.0 for v in t.constraints.values())]
-    what = f"{tune.aggregate} {tune.metric}"
     lines = [f"trials      {len(complete)} told ({outcome.resumed} resumed), "
              f"{len(feasible)} met the constraints"]  # fmt: skip
-    if outcome.best is None:
+    best = outcome.best
+    if best is None:
         lines.append("best        no trial met the constraints (see trials.csv)")
     else:
-        best = outcome.best
         lines.append(f"best        trial {best.number}: {params_json(best.params)}")
+        what = f"{tune.aggregate} {tune.metric}"
         checks = outcome.checks
-        for which, own in (("study", best.user_attrs["objective"]), ("held_out", None)):
-            default = checks.get(f"default-{which}")
+        own = score_text(best.user_attrs["objective"], True)
+        for which, label, best_text in (("study", "study", own), ("held_out", "held-out", None)):
             mine = checks.get(f"best-{which}")
-            best_text = score_text(own if mine is None else mine.objective,
-                                   mine.feasible if mine is not None else True)  # fmt: skip
+            if mine is not None:
+                best_text = score_text(mine.objective, mine.feasible)
+            default = checks.get(f"default-{which}")
+            if best_text is None:  # interrupted before the held-out check
+                continue
             default_text = "-" if default is None else score_text(default.objective,
                                                                   default.feasible)  # fmt: skip
-            label = "study" if which == "study" else "held-out"
-            count = outcome.counts.get(which, 0)
-            lines.append(f"{label:<11} {what} over {count} scenarios: default {default_text}, "
-                         f"best {best_text}")  # fmt: skip
+            lines.append(f"{label:<11} {what} over {outcome.counts.get(which, 0)} scenarios: "
+                         f"default {default_text}, best {best_text}")  # fmt: skip
     if review is not None:
         verdict = "every check passes" if review.passed else "a check FAILS"
         lines.append(f"review      check-gains of the best gains: {verdict} (review.md)")

@@ -3,13 +3,14 @@
 Reproducible with parallel workers: a batch of ``batch`` trials is asked
 before any of them runs, its runs go to the workers together, and the trials
 are told in trial-number order whatever order their runs finished in.  Each
-batch is asked by a new sampler seeded from ``(seed, batch index)``, which
+trial is asked by a new sampler seeded from ``(seed, trial number)``, which
 knows only what the storage holds: Optuna does not store a sampler's state
-(its random generator), so a sampler carried across batches would ask other
-trials after ``--resume`` than in one uninterrupted run.  With a fresh sampler
-per batch, a resumed study asks exactly the batches an uninterrupted one asks.
-Trials asked but not told (an interrupted batch) are run and told first on
-``--resume``, with the parameters stored when they were asked.
+(its random generator), so a sampler carried from trial to trial would ask
+other trials after ``--resume`` than in one uninterrupted run.  With a fresh
+sampler per trial, a resumed study asks exactly the trials an uninterrupted
+one asks.  On ``--resume``, an interrupted batch is finished first: the trials
+it had asked (their parameters are stored) and the rest of the batch, asked
+while those are still running, as in an uninterrupted study; then all are told.
 """
 
 import json
@@ -62,14 +63,14 @@ def distributions(tune: TuneFile) -> dict[str, BaseDistribution]:
     return space
 
 
-def batch_seed(seed: int, batch: int) -> int:
-    """Return the seed of batch `batch`'s sampler, from the file's seed."""
-    return int(np.random.SeedSequence([seed, batch]).generate_state(1)[0])
+def trial_seed(seed: int, number: int) -> int:
+    """Return the seed of the sampler that asks trial `number`, from the file's seed."""
+    return int(np.random.SeedSequence([seed, number]).generate_state(1)[0])
 
 
-def batch_sampler(tune: TuneFile, batch: int) -> optuna.samplers.BaseSampler:
-    """Return a new sampler for batch `batch` (TPE, CMA-ES or random), seeded for it."""
-    seed = batch_seed(tune.seed, batch)
+def trial_sampler(tune: TuneFile, number: int) -> optuna.samplers.BaseSampler:
+    """Return a new sampler for trial `number` (TPE, CMA-ES or random), seeded for it."""
+    seed = trial_seed(tune.seed, number)
     startup = {} if tune.startup_trials is None else {"n_startup_trials": tune.startup_trials}
     if tune.sampler == "tpe":
         return optuna.samplers.TPESampler(seed=seed, **startup)
@@ -122,7 +123,7 @@ def run_study(
     evaluate: Evaluate,
     progress: Callable[[int], None] | None = None,
 ) -> None:
-    """Run and tell the trials asked but not told, then whole batches up to `trials` trials.
+    """Finish an interrupted batch, then run whole batches until the study has `trials` trials.
 
     Parameters
     ----------
@@ -135,17 +136,24 @@ def run_study(
     progress : callable, optional
         Called with the number of trials told so far after each batch.
     """
-    waiting = [t for t in study.get_trials(deepcopy=False) if t.state == TrialState.RUNNING]
-    if waiting:
-        tell_batch(study, tune, [Trial(study, t._trial_id) for t in waiting], evaluate)  # noqa: SLF001
     space = distributions(tune)
-    while len(study.get_trials(deepcopy=False)) < trials:
-        number = len(study.get_trials(deepcopy=False))
-        study.sampler = batch_sampler(tune, number // tune.batch)
-        asked = [study.ask(space) for _ in range(tune.batch)]
+    waiting = [t for t in study.get_trials(deepcopy=False) if t.state == TrialState.RUNNING]
+    if waiting:  # asked, not told: the rest of their batch is asked as it would have been
+        missing = -len(study.get_trials(deepcopy=False)) % tune.batch
+        asked = [Trial(study, t._trial_id) for t in waiting]  # noqa: SLF001
+        tell_batch(study, tune, asked + [ask_trial(study, tune, space) for _ in range(missing)],
+                   evaluate)  # fmt: skip
+    while (number := len(study.get_trials(deepcopy=False))) < trials:
+        asked = [ask_trial(study, tune, space) for _ in range(tune.batch)]
         tell_batch(study, tune, asked, evaluate)
         if progress is not None:
             progress(number + tune.batch)
+
+
+def ask_trial(study: optuna.Study, tune: TuneFile, space: dict[str, BaseDistribution]) -> Trial:
+    """Ask the next trial with a new sampler seeded for its number (all it knows is stored)."""
+    study.sampler = trial_sampler(tune, len(study.get_trials(deepcopy=False)))
+    return study.ask(space)
 
 
 def tell_batch(study: optuna.Study, tune: TuneFile, asked: list[Trial], evaluate: Evaluate) -> None:

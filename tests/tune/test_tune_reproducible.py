@@ -7,6 +7,7 @@ from fmu_ctrl.sweep.executor import LocalExecutor
 from fmu_ctrl.tune.file import load_tune
 from fmu_ctrl.tune.outputs import trials_csv
 from fmu_ctrl.tune.run import tune_directory, tune_study
+from fmu_ctrl.tune.study import ask_trial, distributions, open_study
 
 
 @pytest.fixture(scope="module")
@@ -88,4 +89,14 @@ def test_sqlite_storage_limited_and_resumed_gives_the_journal_study(
     path = tune_file(tmp_path, storage="sqlite")
     study_csv(path, tmp_path / "out", executor, trials=2)
     assert (tmp_path / "out" / "study.db").is_file()
+    assert study_csv(path, tmp_path / "out", executor, resume=True) == uninterrupted
+
+
+def test_batch_interrupted_while_asked_is_completed_on_resume(tmp_path, executor, uninterrupted):
+    path = tune_file(tmp_path)
+    study_csv(path, tmp_path / "out", executor, trials=2)
+    tune = load_tune(path)
+    study = open_study(tune, tmp_path / "out", resume=True)
+    ask_trial(study, tune, distributions(tune))  # killed after the batch's first ask
+    assert [t.state.name for t in study.trials][-1] == "RUNNING" and len(study.trials) == 3
     assert study_csv(path, tmp_path / "out", executor, resume=True) == uninterrupted
