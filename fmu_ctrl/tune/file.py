@@ -82,9 +82,15 @@ class TuneFile:
     storage: str
 
     def fingerprint(self) -> str:
-        """Return what a resumed study must share with this file: all but ``trials``, as JSON."""
+        """Return what a resumed study must share with this file, as JSON.
+
+        All but ``trials``, and the run ids (content hashes) of both scenario
+        sets, so an edited sweep or scenario file the sets name counts too.
+        """
         fields = {k: v for k, v in self.__dict__.items() if k not in ("trials", "path", "source")}
         fields["parameters"] = [p.__dict__ for p in self.parameters]
+        for which in ("study", "held_out"):
+            fields[which] = [run.run_id for run in scenario_set(self, which, {}).runs]
         return json.dumps(fields, sort_keys=True, default=str)
 
 

@@ -1,8 +1,11 @@
 """A study is a function of its tuning file and seed: rerun, resumed or interrupted, same trials."""
 
+import json
+
 import pytest
 from helpers.tune_cases import study_csv, tune_file
 
+from fmu_ctrl.exceptions import InputError
 from fmu_ctrl.sweep.executor import LocalExecutor
 from fmu_ctrl.tune.file import load_tune
 from fmu_ctrl.tune.outputs import trials_csv
@@ -100,3 +103,21 @@ def test_batch_interrupted_while_asked_is_completed_on_resume(tmp_path, executor
     ask_trial(study, tune, distributions(tune))  # killed after the batch's first ask
     assert [t.state.name for t in study.trials][-1] == "RUNNING" and len(study.trials) == 3
     assert study_csv(path, tmp_path / "out", executor, resume=True) == uninterrupted
+
+
+def test_resume_refuses_a_changed_tuning_file_or_scenario_set(tmp_path, executor):
+    path = tune_file(tmp_path, trials=2)
+    study_csv(path, tmp_path / "out", executor)
+    study_csv(tune_file(tmp_path, trials=4), tmp_path / "out", executor, resume=True)  # trials only
+    for change in (
+        {"batch": 1},
+        {
+            "held_out": {
+                **json.loads(path.read_text())["held_out"],
+                "set": {"simulation.stop_time": 0.4},
+            }
+        },
+    ):
+        changed = tune_file(tmp_path, trials=4, **change)
+        with pytest.raises(InputError, match="made from another version"):
+            study_csv(changed, tmp_path / "out", executor, resume=True)
