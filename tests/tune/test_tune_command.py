@@ -102,3 +102,14 @@ def test_bad_tuning_file_is_one_line_naming_the_field(tmp_path, change, message)
 def test_trials_flag_must_be_whole_batches(tmp_path):
     done = run_cli("tune", tune_file(tmp_path), "-o", tmp_path / "out", "--trials", "3")
     assert done.returncode == 2 and "--trials: 3 is not a multiple of batch (2)" in done.stderr
+
+
+def test_the_shipped_example_is_a_valid_tuning_file():
+    from helpers import SCENARIOS
+
+    from fmu_ctrl.tune.file import load_tune, scenario_set
+
+    tune = load_tune(SCENARIOS / "tune" / "deployed.json")
+    assert (tune.sampler, tune.trials, tune.batch) == ("tpe", 32, 4)
+    assert len(scenario_set(tune, "study", {}).runs) == 6
+    assert len(scenario_set(tune, "held_out", {}).runs) == 3
