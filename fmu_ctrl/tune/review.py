@@ -35,13 +35,14 @@ def review_best(document: dict[str, Any], source: str, report: Path) -> BestRevi
         The Markdown review (its figures beside it, ``review_poles.png``, ``review_step.png``).
     """
     from fmu_ctrl.review.design import design_request, with_direction_check
-    from fmu_ctrl.review.report import text_review, write_report
+    from fmu_ctrl.review.markdown_report import write_report
     from fmu_ctrl.review.sampled_check import (
         DEFAULT_CHECK_DURATION,
         check_sampled_window,
         with_sampled_run,
     )
     from fmu_ctrl.review.stability import review_gains
+    from fmu_ctrl.review.text_report import text_review
 
     scenario = scenario_from_document(document, report.with_suffix(".json"), source)
     request = design_request(scenario)
