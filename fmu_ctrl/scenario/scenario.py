@@ -121,6 +121,8 @@ class PlantConfig:
         whose version its model description gives.
     compile_sources : bool
         Compile a source-only FMU at load time (``plant.compile_sources``, ``--compile-sources``).
+    start_positions : tuple of Signal
+        FMU parameters that set the start pose (``plant.start_positions``): parameter = q0 / scale.
     """
 
     fmu: str
@@ -136,6 +138,7 @@ class PlantConfig:
     recorded: tuple[str, ...] = ()  # output.plant_variables: read at every results row
     fmi_version: int = 2
     compile_sources: bool = False
+    start_positions: tuple[Signal, ...] = ()  # plant.start_positions: for fmu-ctrl identify
 
     @property
     def builtin_model(self) -> str | None:
@@ -658,6 +661,7 @@ def plant_from_document(plant: dict[str, Any], joints: int, path: Path) -> Plant
         ),
         fmi_version=int(plant.get("fmi_version", 2)),
         compile_sources=bool(plant.get("compile_sources", False)),
+        start_positions=signals_from_document(plant.get("start_positions", [])),
     )
 
 
