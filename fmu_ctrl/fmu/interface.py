@@ -11,7 +11,7 @@ import re
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from fmu_ctrl.fmu import units
+from fmu_ctrl.fmu import mapping_hints, units
 from fmu_ctrl.outputs.echo import quote_text
 
 #: The floating-point types: FMI 2.0's Real, FMI 3.0's Float64 and Float32.
@@ -154,6 +154,8 @@ def proposed_mapping(interface: FmuInterface) -> ProposedMapping:
     parameters = [v for v in interface.with_causality("parameter") if v.type in REAL_TYPES]
     block["parameters"] = {v.name: finite_start(v.start) for v in parameters}
     block["parameters"] = {k: v for k, v in block["parameters"].items() if v is not None}
+    gears = mapping_hints.gear_parameters((v.name, v.start) for v in parameters)
+    notes += [mapping_hints.gear_hint(gear) for gear in gears]
     return ProposedMapping(block, tuple(notes))
 
 

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from fmu_ctrl.exceptions import MappingWarning
+from fmu_ctrl.fmu.mapping_hints import angle_name_hint
 from fmu_ctrl.scenario.scenario import Signal
 
 if TYPE_CHECKING:  # interface.py imports this module: no import back at run time
@@ -36,6 +37,8 @@ DEGREE_NAME = re.compile(r"(?:^|[._])(deg(?:rees?)?)(?:$|[._])", re.IGNORECASE)
 START_ANGLE_LIMIT = 4.0 * math.pi
 #: A move of more than half a turn between the first two samples is a jump, not motion.
 FIRST_STEP_JUMP = math.pi
+#: Over the first second (FIRST_SECOND, s) a joint spanning more than a turn is a unit error.
+FIRST_SECOND, FIRST_SECOND_RANGE = 1.0, 2.0 * math.pi
 
 
 @dataclass(frozen=True)
@@ -55,10 +58,10 @@ class ScaleProposal:
 
 
 def degree_hint(variable: "FmuVariable") -> str:
-    """Return a hint when the name says degrees, else ``""``."""
+    """Return a hint when a word of the name says degrees (``angle_deg``, ``angleDeg``), else ""."""
     match = DEGREE_NAME.search(variable.name)
     if match is None:
-        return ""
+        return angle_name_hint(variable.name)  # camelCase words: ``axis[2].angleDeg``, ``qRad``
     return f"`{match.group(1)}` in the name: degrees? scale {RAD_PER_DEG:.6g}"
 
 
@@ -208,8 +211,42 @@ def warn_about_start(q0: Sequence[float], positions: Sequence[Signal]) -> list[s
     return texts
 
 
+def first_second_warnings(
+    low: Sequence[float], high: Sequence[float], span: float, positions: Sequence[Signal]
+) -> list[str]:
+    """Return a warning for each joint whose q spanned more than a turn in the first second.
+
+    An arm that starts at 0 rad moves little at first, so q(0) and the first
+    step look plausible even when degrees are read as radians; the whole
+    first second does not: a 10 degree sag reads as 10 rad.
+
+    Parameters
+    ----------
+    low, high : sequence of float
+        Smallest and largest q_i over the recorded rows of the first second (rad).
+    span : float
+        The time those rows cover, s.
+    positions : sequence of Signal
+    """
+    texts = []
+    for i, (a, b, signal) in enumerate(zip(low, high, positions, strict=True)):
+        if not b - a > FIRST_SECOND_RANGE:
+            continue
+        guess = ""
+        if signal.scale == 1.0 and (b - a) * RAD_PER_DEG <= FIRST_SECOND_RANGE:
+            guess = f"; if the FMU reports degrees, use scale {RAD_PER_DEG:.6g}"
+        texts.append(
+            f"plant.positions[{i}] ({signal.name!r}, scale {signal.scale:g}): q{i + 1} spanned "
+            f"{b - a:.4g} rad (more than a turn) in the first {span:.3g} s{guess}"
+        )
+    return texts
+
+
 class FirstStepCheck:
-    """A results-row sink that warns once if q jumps between the first two rows.
+    """A results-row sink that warns if q jumps in the first row or spans a turn in 1 s.
+
+    The jump is checked between the first two rows, the span over the first
+    second's rows (:func:`first_second_warnings`); each warning is given once.
 
     Wraps the run's own row sink (if any), so the check sees the recorded
     rows and costs nothing per control step.
@@ -235,6 +272,9 @@ class FirstStepCheck:
         self.forward = forward
         self.first: list[float] | None = None
         self.done = False
+        self.stepped = False  # the first step's jump is checked
+        self.low: list[float] = []  # q's extremes over the first second's rows
+        self.high: list[float] = []
         self.issued: list[str] = []  # the warnings given, for the run's summary
 
     def __call__(self, row: list[float]) -> None:
@@ -245,11 +285,23 @@ class FirstStepCheck:
             self.forward(row)
 
     def _check(self, row: list[float]) -> None:
+        q = row[self.q_columns]
         if self.first is None:
-            self.first = row
+            self.first, self.low, self.high = row, list(q), list(q)
             return
-        self.done = True
-        q0, q1 = self.first[self.q_columns], row[self.q_columns]
-        self.issued = first_step_warnings(q0, q1, row[0] - self.first[0], self.positions)
-        for text in self.issued:
-            warnings.warn(text, MappingWarning, stacklevel=2)
+        if not self.stepped:
+            self.stepped = True
+            dt = row[0] - self.first[0]
+            self._warn(first_step_warnings(self.first[self.q_columns], q, dt, self.positions))
+        self.low = [min(a, b) for a, b in zip(self.low, q, strict=True)]
+        self.high = [max(a, b) for a, b in zip(self.high, q, strict=True)]
+        span = row[0] - self.first[0]
+        # Warned as soon as a joint has spanned a turn: a unit error diverges soon after.
+        spanned = first_second_warnings(self.low, self.high, span, self.positions)
+        self.done = bool(spanned) or span >= FIRST_SECOND
+        self._warn(spanned)
+
+    def _warn(self, texts: list[str]) -> None:
+        self.issued += texts
+        for text in texts:
+            warnings.warn(text, MappingWarning, stacklevel=3)
