@@ -23,6 +23,7 @@ from fmu_ctrl.cli import (
     check_gains,
     export_controller,
     export_ssp,
+    identify,
     inspect,
     simulate,
     sweep,
@@ -35,7 +36,7 @@ from fmu_ctrl.sim.status import EXIT_FAILED, EXIT_INPUT, EXIT_INTERRUPTED
 
 #: The sub-commands, in the order ``--help`` lists them: the one registry of commands.
 COMMANDS = (simulate, inspect, check_gains, validate, sweep, build_plant, export_controller,
-            export_ssp)  # fmt: skip
+            export_ssp, identify)  # fmt: skip
 
 
 def build_parser() -> argparse.ArgumentParser:
