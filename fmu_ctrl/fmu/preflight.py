@@ -34,6 +34,7 @@ class FmuIdentity:
     guid: str
     sha256: str
     interface: str = ""  # the FMI interface driven; "" when not known (a crashed child)
+    fmi_version: str = ""  # the model description's fmiVersion ("2.0", "3.0")
 
 
 def plant_fmu_path(config: PlantConfig) -> Path:
@@ -141,7 +142,10 @@ def resolve_fmu(config: PlantConfig) -> ResolvedFmu:
     path = plant_fmu_path(config)
     archive = check_fmu_archive(path, config.archive_limits, config.compile_sources)
     description = parsed_model_description(path)
-    identity = FmuIdentity(str(path), description.modelName, description.guid, file_sha256(path))
+    identity = FmuIdentity(
+        str(path), description.modelName, description.guid, file_sha256(path),
+        fmi_version=description.fmiVersion,
+    )  # fmt: skip
     libraries: dict[str, Path] = {}
     if not archive.binaries:  # only with compile_sources: the archive check refuses otherwise
         from fmu_ctrl.fmu.sources import compiled_libraries

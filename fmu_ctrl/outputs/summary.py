@@ -26,7 +26,7 @@ from fmu_ctrl.scenario.scenario import CO_SIMULATION, MODEL_EXCHANGE, Scenario
 from fmu_ctrl.sim.recording import SimulationResult
 
 #: Version of the layout of summary.json and results.csv (see CHANGELOG.md).
-FORMAT_VERSION = 4
+FORMAT_VERSION = 5
 #: Libraries whose versions can change a run's numbers.
 NUMERIC_LIBRARIES = ("numpy", "scipy", "fmpy")
 
@@ -102,7 +102,8 @@ def simulation_block(result: SimulationResult, scenario: Scenario) -> dict[str, 
     block["one_sample_delay"] = sim.one_sample_delay
     block["controller_implementation"] = result.controller_implementation
     if interface == CO_SIMULATION:
-        block["plant_step"] = {"method": "fmi2DoStep", "substeps": sim.substeps}
+        method = "fmi3DoStep" if result.fmu.fmi_version.startswith("3.") else "fmi2DoStep"
+        block["plant_step"] = {"method": method, "substeps": sim.substeps}
     else:
         block["plant_step"] = {
             "method": "dopri5, restarted every period",
@@ -161,6 +162,7 @@ def summary_document(result: SimulationResult, scenario: Scenario) -> dict[str, 
             "model_name": result.fmu.model_name,
             "guid": result.fmu.guid,
             "sha256": result.fmu.sha256,
+            "fmi_version": result.fmu.fmi_version or None,  # None: a child that died unreported
         },
         "simulation": simulation_block(result, scenario),
         "warnings": list(result.warnings),

@@ -71,5 +71,8 @@ def test_fmi3_and_fmi2_vendor_arms_give_the_same_results(fmus, tmp_path):
     worst = max(abs(float(a[k]) - float(b[k])) for a, b in zip(two, three, strict=True)
                 for k in a)  # fmt: skip
     assert worst <= TOLERANCE
-    summary = json.loads((tmp_path / "3" / "out" / "summary.json").read_text())
-    assert summary["status"] == "ok"
+    for version, method in (("2", "fmi2DoStep"), ("3", "fmi3DoStep")):
+        summary = json.loads((tmp_path / version / "out" / "summary.json").read_text())
+        assert summary["status"] == "ok"
+        assert summary["fmu"]["fmi_version"] == f"{version}.0"
+        assert summary["simulation"]["plant_step"]["method"] == method

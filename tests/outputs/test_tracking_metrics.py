@@ -123,7 +123,7 @@ def test_a_short_paper_run_ends_ok_says_it_does_not_track_and_exits_0(tmp_path, 
         "5.72 rad > 0.1 rad"
     )
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["format_version"] == FORMAT_VERSION == 4
+    assert summary["format_version"] == FORMAT_VERSION >= 4  # the tracking block came with 4
     assert summary["status"] == "ok"
     assert summary["tracking"] == {
         "verdict": "does not track",
