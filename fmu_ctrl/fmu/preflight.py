@@ -21,7 +21,7 @@ from fmpy.model_description import ModelDescription, ScalarVariable, Unit
 from fmu_ctrl.exceptions import FmuError
 from fmu_ctrl.fmu.archive import ArchiveFacts, check_fmu_archive
 from fmu_ctrl.fmu.interface import FmuInterface, FmuUnit, FmuVariable
-from fmu_ctrl.fmu.units import SI_BASE_UNITS, command_unit_label
+from fmu_ctrl.fmu.units import SI_BASE_UNITS, TORQUE, command_unit_label
 from fmu_ctrl.scenario.scenario import CO_SIMULATION, MODEL_EXCHANGE, PlantConfig
 
 
@@ -213,9 +213,24 @@ def mapped_command_unit(path: Path, config: PlantConfig) -> str:
     str
         For axis labels, e.g. ``"N.m"``; see :func:`fmu_ctrl.fmu.units.command_unit_label`.
     """
-    declared = {v.name: v.unit for v in read_interface(path).variables}
-    units = [declared.get(s.name, "") for s in config.inputs]
-    return command_unit_label(units, [s.scale for s in config.inputs])
+    interface = read_interface(path)
+    variables = {v.name: v for v in interface.variables}
+    units, scales, gears = [], [], set()
+    for signal in config.inputs:
+        v = variables.get(signal.name)
+        unit = interface.unit_of(v) if v is not None else None
+        if unit is not None and unit.exponents == TORQUE and unit.factor is not None:
+            # A torque input's mapping makes u a joint torque in N.m; what the scale does
+            # beyond the unit's factor (a motor torque behind a gear) is said after it.
+            units.append("N.m")
+            scales.append(1.0)
+            if abs(abs(unit.factor * signal.scale) - 1.0) > 1e-9:
+                gears.add(f"{abs(unit.factor * signal.scale):.4g}")
+        else:
+            units.append(v.unit if v is not None else "")
+            scales.append(signal.scale)
+    label = command_unit_label(units, scales)
+    return label + (f"; FMU input = {' or '.join(sorted(gears))} u" if gears else "")
 
 
 def chosen_interface(
