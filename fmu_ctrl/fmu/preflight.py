@@ -215,22 +215,19 @@ def mapped_command_unit(path: Path, config: PlantConfig) -> str:
     """
     interface = read_interface(path)
     variables = {v.name: v for v in interface.variables}
-    units, scales, gears = [], [], set()
+    units, scales = [], []
     for signal in config.inputs:
         v = variables.get(signal.name)
         unit = interface.unit_of(v) if v is not None else None
         if unit is not None and unit.exponents == TORQUE and unit.factor is not None:
-            # A torque input's mapping makes u a joint torque in N.m; what the scale does
-            # beyond the unit's factor (a motor torque behind a gear) is said after it.
+            # A torque input's mapping makes u a joint torque in N.m, whatever else the
+            # scale does at the FMU (kN.m, a motor torque behind a gear N: 1/N).
             units.append("N.m")
             scales.append(1.0)
-            if abs(abs(unit.factor * signal.scale) - 1.0) > 1e-9:
-                gears.add(f"{abs(unit.factor * signal.scale):.4g}")
         else:
             units.append(v.unit if v is not None else "")
             scales.append(signal.scale)
-    label = command_unit_label(units, scales)
-    return label + (f"; FMU input = {' or '.join(sorted(gears))} u" if gears else "")
+    return command_unit_label(units, scales)
 
 
 def chosen_interface(

@@ -12,7 +12,6 @@ command with the unit the plant mapping gives it.
 """
 
 import io
-import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import partial
@@ -24,31 +23,30 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.ticker import FixedLocator, FormatStrFormatter, NullLocator
 
+from fmu_ctrl.outputs.figure_data import (
+    FIGURE_STEMS,
+    FORMATS,
+    PNG_COMPRESS_LEVEL,
+    STABLE_METADATA,
+    figure_file_names,
+    rehearsal_data,
+    spike_threshold,
+    symlog_ticks,
+)
 from fmu_ctrl.outputs.metrics import joint_columns
+
+__all__ = ["FIGURE_STEMS", "FORMATS", "figure_file_names"]  # re-exported: the figure files' names
 
 FIGURE_SIZE = (7.0, 4.0)  # inches
 #: Fixed margins as fractions of the figure: room for the labels of a 7 x 4 in figure.
-MARGINS = {"left": 0.125, "right": 0.97, "bottom": 0.12, "top": 0.86, "hspace": 0.12}
-FORMATS = ("png", "svg", "pdf")
-#: Metadata that would make two renderings of the same run differ (dates, versions).
-STABLE_METADATA = {
-    "png": {"Software": None},
-    "svg": {"Date": None, "Creator": None},
-    "pdf": {"CreationDate": None, "Creator": None, "Producer": None},
-}
-#: The figures of a run, by file stem, in the order they are written.
-FIGURE_STEMS = ("positions", "velocities", "tracking_error", "psi", "nn_weights", "control",
-                "nussbaum")  # fmt: skip
+MARGINS = {"left": 0.125, "right": 0.97, "bottom": 0.12, "top": 0.84, "hspace": 0.12}
+#: Tops of the two lines under the title: the scenario; notes (left) and the stop marker (right).
+SUBTITLE_Y, NOTE_Y = 0.915, 0.882
 #: The figures :func:`rehearse` draws: one per layout, between them log and symlog
 #: axes, a legend, the stop marker's text and most of the mathtext.  Not all seven:
 #: the rest warms little more, and a rehearsal still drawing when the run ends
 #: delays the run's figures by up to one figure (measured: docs/performance.md).
 REHEARSED = ("psi", "tracking_error")
-#: zlib level of PNG files: 1 costs a fifth of the default 6 for files about 10 % larger.
-PNG_COMPRESS_LEVEL = 1
-#: u is drawn on a symmetric-log axis when its peak exceeds this multiple of its
-#: 90th percentile: the initial spike then no longer flattens the rest.
-SPIKE_RATIO = 10.0
 
 
 @dataclass(frozen=True)
@@ -81,8 +79,9 @@ def new_figure(
     On `sheet`'s layout of that many panels when given, on a new Figure otherwise.
     """
     fig, axes = sheet.layout(rows) if sheet is not None else blank_layout(rows)
-    fig.suptitle(title, x=MARGINS["left"], y=0.975, ha="left", fontsize=11)
-    fig.text(MARGINS["left"], 0.905, f"scenario {labels.scenario}", fontsize=8, color="0.35")
+    fig.suptitle(title, x=MARGINS["left"], y=0.975, ha="left", va="top", fontsize=11)
+    fig.text(MARGINS["left"], SUBTITLE_Y, f"scenario {labels.scenario}", fontsize=8,
+             color="0.35", va="top")  # fmt: skip
     return fig, axes
 
 
@@ -126,15 +125,15 @@ def mark_stop(axes: list[Axes], labels: RunLabels) -> None:
         ax.axvline(labels.end_time, color="red", linestyle="--", linewidth=1.0)
     fig = axes[0].figure
     text = f"{word}: last sample at t = {labels.end_time:.4g} s"
-    fig.text(MARGINS["right"], 0.905, text, fontsize=8, color="red", ha="right")
+    fig.text(MARGINS["right"], NOTE_Y, text, fontsize=8, color="red", ha="right", va="top")
 
 
-def draw_joints(ax: Axes, data: np.ndarray, prefix: str, label: str) -> None:
+def draw_joints(ax: Axes, data: np.ndarray, prefix: str, label: str, **style: object) -> None:
     """Draw one line per joint of a per-joint signal; a ``_d`` (desired) one dashed."""
     columns = joint_columns(data, prefix)
-    style = "--" if prefix.endswith("_d") else "-"
+    style = {"linestyle": "--" if prefix.endswith("_d") else "-", **style}
     for j in range(columns.shape[1]):
-        ax.plot(data["time"], columns[:, j], style, color=f"C{j}", label=f"{label}$_{j + 1}$")
+        ax.plot(data["time"], columns[:, j], color=f"C{j}", label=f"{label}$_{j + 1}$", **style)
 
 
 def joint_figure(
@@ -171,17 +170,6 @@ def joint_figure(
     return fig
 
 
-def spike_threshold(values: np.ndarray) -> float | None:
-    """Return a linear range for a symlog axis when a spike dwarfs the rest, else None."""
-    magnitude = np.abs(values[np.isfinite(values)])
-    if magnitude.size == 0:
-        return None
-    typical = float(np.percentile(magnitude, 90))
-    if typical > 0.0 and magnitude.max() > SPIKE_RATIO * typical:
-        return typical
-    return None
-
-
 def spiky_joint_figure(
     data: np.ndarray,
     labels: RunLabels,
@@ -191,14 +179,20 @@ def spiky_joint_figure(
     title: str,
     sheet: "Sheet | None" = None,
 ) -> Figure:
-    """Return a per-joint signal on a symmetric-log axis when an initial spike would flatten it.
-
-    The axis is linear within the signal's 90th percentile of |value| (shaded)
-    and logarithmic beyond, so the transient and the steady state both show.
-    """
+    """Return a per-joint signal on a symmetric-log axis when an initial spike would flatten it."""
     fig, (ax,) = new_figure(labels, title, sheet=sheet)
     draw_joints(ax, data, prefix, label)
-    values = joint_columns(data, prefix)
+    spiky_axis(ax, joint_columns(data, prefix), ylabel)
+    mark_stop([ax], labels)
+    return fig
+
+
+def spiky_axis(ax: Axes, values: np.ndarray, ylabel: str) -> None:
+    """Label a panel of `values`, on a symmetric-log axis when a spike would flatten them.
+
+    Linear within their 90th percentile of |value| (shaded), logarithmic beyond;
+    a note under the title says so.
+    """
     threshold = spike_threshold(values)
     if threshold is not None:
         ax.set_yscale("symlog", linthresh=threshold)
@@ -206,23 +200,31 @@ def spiky_joint_figure(
         ax.yaxis.set_major_formatter(FormatStrFormatter("%g"))
         ax.yaxis.set_minor_locator(NullLocator())
         ax.axhspan(-threshold, threshold, color="0.92", zorder=0)
-        fig.text(0.5, 0.905, f"linear within ±{threshold:.3g} (shaded), logarithmic beyond",
-                 fontsize=8, color="0.35", ha="center")  # fmt: skip
+        ax.figure.text(MARGINS["left"], NOTE_Y, f"linear within ±{threshold:.3g} (shaded), "
+                       "logarithmic beyond", fontsize=8, color="0.35", va="top")  # fmt: skip
     ax.set_ylabel(ylabel)
     ax.legend(loc="best", ncols=2, fontsize=8)
-    mark_stop([ax], labels)
+
+
+def control_figure(data: np.ndarray, labels: RunLabels, sheet: "Sheet | None" = None) -> Figure:
+    """Return u; with the deployment layer, also the command before its limits and its flags."""
+    ylabel = f"u [{labels.command_unit}]"
+    if "u_cmd[1]" not in (data.dtype.names or ()):
+        return spiky_joint_figure(data, labels, "u", "$u$", ylabel, "Control input", sheet)
+    title = "Control input: applied (solid) and before the limits (dotted)"
+    fig, (top, bottom) = new_figure(labels, title, rows=2, sheet=sheet)
+    draw_joints(top, data, "u", "$u$")
+    draw_joints(top, data, "u_cmd", r"$u_{\mathrm{cmd}}$", linestyle=":", linewidth=1.2)
+    spiky_axis(top, np.hstack([joint_columns(data, "u"), joint_columns(data, "u_cmd")]), ylabel)
+    limits = joint_columns(data, "u_at_limit")
+    flags = [(data["guard_active"], "K guard", "0.3")] + [
+        (limits[:, j], f"limit $u_{j + 1}$", f"C{j}") for j in range(limits.shape[1])
+    ]  # each a 0/1 step in its own row, named by its tick label
+    for k, (values, _, color) in enumerate(flags):
+        bottom.step(data["time"], k + 0.8 * (values != 0.0), where="post", color=color)
+    bottom.set_yticks([k + 0.4 for k in range(len(flags))], [name for _, name, _ in flags])
+    mark_stop([top, bottom], labels)
     return fig
-
-
-def symlog_ticks(threshold: float, values: np.ndarray) -> list[float]:
-    """Return ticks for a symlog axis: 0, the linear range's ends, and decades beyond it."""
-    peak = float(np.max(np.abs(values[np.isfinite(values)])))
-    first = math.floor(math.log10(threshold)) + 1
-    decades = [10.0**k for k in range(first, math.ceil(math.log10(peak)) + 1)]
-    # A decade closer than a factor 3 to the linear range's end would crowd its label.
-    decades = [d for d in decades if d > 3.0 * threshold]
-    positive = [float(f"{threshold:.3g}"), *decades]
-    return [-v for v in reversed(positive)] + [0.0] + positive
 
 
 def error_figure(data: np.ndarray, labels: RunLabels, sheet: "Sheet | None" = None) -> Figure:
@@ -318,10 +320,7 @@ def run_figures(
             scalar_figure, data, labels, "psi_hat_norm", r"$\|\hat\psi\|$",
             "Norm of the NN weights",
         ),
-        "control": partial(
-            spiky_joint_figure, data, labels, "u", "$u$", f"u [{labels.command_unit}]",
-            "Control input",
-        ),
+        "control": partial(control_figure, data, labels),
         "nussbaum": partial(nussbaum_figure, data, labels, sign_change_times),
     }  # fmt: skip
 
@@ -405,27 +404,9 @@ def figure_files(
             for name, (stem, fmt) in figure_file_names(formats).items()}  # fmt: skip
 
 
-def figure_file_names(formats: tuple[str, ...]) -> dict[str, tuple[str, str]]:
-    """Return the figure files of a run in writing order: ``{"positions.png": (stem, format)}``."""
-    return {f"{stem}.{fmt}": (stem, fmt) for stem in FIGURE_STEMS for fmt in formats}
-
-
 def _render_on(sheet: Sheet, draw: Callable[..., Figure], fmt: str, dpi: float) -> bytes:
     """Return the bytes of one figure, drawn on `sheet`, in one format."""
     return rendered(sheet.show(draw), fmt, dpi)
-
-
-def rehearsal_data(columns: list[str], stop_time: float, samples: int = 50) -> np.ndarray:
-    """Return made-up results with a run's columns over [0, stop_time], to rehearse on.
-
-    Smooth and positive, so every panel (the log one too) has something to
-    draw; the time axis, and so its ticks, is the run's.
-    """
-    data = np.zeros(samples, dtype=[(name, float) for name in columns])
-    data["time"] = np.linspace(0.0, stop_time, samples)
-    for k, name in enumerate(columns[1:]):
-        data[name] = 1.5 + np.cos(data["time"] + k)
-    return data
 
 
 def rehearse(
@@ -439,13 +420,10 @@ def rehearse(
 ) -> None:
     """Draw and save figures of made-up data once, so the run's figures find matplotlib warm.
 
-    What the first figure of a process pays once: the fonts opened, the
-    mathtext parser built, the file writers loaded, the sheet's layouts made
-    (panels, ticks) and, on their renderers, the strings the run's figures
-    share with these laid out (labels, legend entries, the time axis).  One
-    figure of each layout (:data:`REHEARSED`), which is most of that for a
-    fraction of drawing them all; returns early, between two figures, once
-    `stop()` says the results have come.
+    What the first figure of a process pays once (fonts, the mathtext parser,
+    the file writers, the sheet's layouts and their renderers' text caches),
+    paid by one figure of each layout (:data:`REHEARSED`); returns early,
+    between two figures, once `stop()` says the results have come.
 
     Parameters
     ----------
