@@ -7,6 +7,7 @@ import sys
 import warnings
 
 import pytest
+from helpers import SCENARIOS
 from helpers.vendor_fmus import build_vendor_fmu
 
 from fmu_ctrl.cli.main import main
@@ -35,11 +36,21 @@ def test_gear_parameters_are_found_by_word_and_unit_ratios_skipped():
     assert name_words("axis[1].gearRatio") == ["axis", "1", "gear", "ratio"]
 
 
-def test_inspect_hints_degrees_and_gears_of_the_geared_arm(tmp_path, capsys):
+@pytest.fixture(scope="module")
+def geared_fmu(tmp_path_factory):
+    return build_vendor_fmu("geared_arm.py", tmp_path_factory.mktemp("geared"))
+
+
+@pytest.fixture(autouse=True)
+def restore_sys_path():
+    """pythonfmu's wrapper puts each instance's resources folder on sys.path and leaves it."""
     saved = list(sys.path)
-    fmu = build_vendor_fmu("geared_arm.py", tmp_path)
-    assert main(["inspect", str(fmu)]) == 0
+    yield
     sys.path[:] = saved
+
+
+def test_inspect_hints_degrees_and_gears_of_the_geared_arm(geared_fmu, capsys):
+    assert main(["inspect", str(geared_fmu)]) == 0
     text = capsys.readouterr().out
     notes = text.split("check the scales of this plant block:")[1].split("plant block")[0]
     assert "axis[2].angleDeg: no unit declared; the name says degrees: scale 0.0174533" in notes
@@ -75,3 +86,28 @@ def test_a_sag_from_zero_read_in_degrees_warns_within_the_first_second():
 def test_motion_within_a_turn_and_motion_after_the_first_second_do_not_warn():
     assert checked(rows(lambda t: (math.sin(3 * t), -2.0 * math.cos(t)), 3.0)) == []
     assert checked(rows(lambda t: (0.0 if t < 1.05 else 40.0 * (t - 1.05), 0.0), 3.0)) == []
+
+
+def test_a_run_reading_degrees_as_radians_from_zero_warns_before_it_diverges(
+    geared_fmu, tmp_path, capsys
+):
+    """The geared arm starts at 0 deg (q(0) = 0 passes) and sags: q2 spans a turn first."""
+    document = json.loads((SCENARIOS / "vendor_arm.json").read_text())
+    document["plant"] = {
+        "fmu": str(geared_fmu),
+        "inputs": [{"name": "axis[1].motorTorque", "scale": 0.01},
+                   {"name": "axis[2].motorTorque", "scale": 1 / 60}],
+        "positions": ["axis[1].angleDeg", "axis[2].angleDeg"],  # degrees read as radians
+        "velocity_estimator": {"type": "backward_difference"},
+    }  # fmt: skip
+    document["simulation"].update(period=0.001, stop_time=2.0)
+    document["output"] = {"directory": str(tmp_path / "out"), "figures": False}
+    path = tmp_path / "degrees.json"
+    path.write_text(json.dumps(document))
+    main(["simulate", str(path), "--quiet"])
+    err = capsys.readouterr().err
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert summary["end_time"] < 1.0  # it diverges within the first second ...
+    spanned = [w for w in summary["warnings"] if "spanned" in w and "first" in w]
+    assert spanned and "use scale 0.0174533" in spanned[0]  # ... after the warning
+    assert err.index("warning: plant.positions[") < err.index("diverged")
