@@ -105,13 +105,14 @@ def assert_within(found: tuple[float, float], exact: tuple[float, float]) -> Non
         assert abs(f / e - 1.0) <= TOLERANCE, (found, exact)
 
 
-@pytest.mark.parametrize("name", ["paper.json", "paper_kappa_neg.json"])
+@pytest.mark.parametrize("name", ["paper.json", "paper_kappa_neg.json", "three_link.json"])
 def test_the_builtin_arm_range_is_found_within_ten_percent(name):
     scenario = load_scenario(SCENARIOS / name)
     found = identify(scenario)
     exact = builtin_inertia_range(scenario.plant.parameters, scenario.plant.builtin_model)
     assert_within(found.inertia_range, exact)
-    assert found.experiments == (16 + 1) * 3 + 1  # fresh instances: 4x4 poses, a probe, release
+    n = scenario.joints  # fresh instances: 4**n poses and a probe, n + 1 runs each; the release
+    assert found.experiments == (4**n + 1) * (n + 1) + 1
 
 
 def test_the_geared_arm_range_is_found_and_the_design_block_written(geared_fmu, tmp_path, capsys):
