@@ -7,13 +7,9 @@ block is printed and written either way), 2 for bad input.
 import argparse
 import json
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 from fmu_ctrl.cli.arguments import Commands
 from fmu_ctrl.sim.status import EXIT_FAILED, EXIT_OK
-
-if TYPE_CHECKING:
-    from fmu_ctrl.scenario.scenario import Scenario
 
 
 def add_parser(commands: Commands) -> None:
@@ -32,22 +28,6 @@ def add_parser(commands: Commands) -> None:
         help="also write the design block as JSON to FILE",
     )  # fmt: skip
     identify.set_defaults(handler=run)
-
-
-def window_text(scenario: "Scenario", inertia: tuple[float, float]) -> tuple[str, str]:
-    """Return K_min and K_max(h) of the scenario's gains over the identified range, as text."""
-    from dataclasses import replace
-
-    from fmu_ctrl.exceptions import InputError
-    from fmu_ctrl.review.design import scenario_gain_bounds
-
-    try:
-        bounds = scenario_gain_bounds(replace(scenario, inertia_range=inertia))
-    except InputError as exc:
-        return "-", str(exc)
-    k_min = "none stabilises" if bounds.k_min is None else f"{bounds.k_min:.4g}"
-    k_max = "-" if bounds.k_max is None else f"{bounds.k_max:.4g}"
-    return k_min, k_max if not bounds.note else f"{k_max} ({bounds.note})"
 
 
 def run(args: argparse.Namespace) -> int:
@@ -72,9 +52,7 @@ def run(args: argparse.Namespace) -> int:
     starts = {v.name: v.start for v in interface.with_causality("parameter")}
     starts.update({k: repr(v) for k, v in scenario.plant.parameters.items() if k in starts})
     checks = mapping_checks(scenario, found, gear_parameters(starts.items()))
-    lines = report_lines(
-        str(args.scenario), found, checks, window_text(scenario, found.inertia_range)
-    )
+    lines = report_lines(str(args.scenario), found, checks)
     print("\n".join(quote_text(line) for line in lines))
     if args.out is not None:
         replace_file(args.out, (json.dumps(design_block(found), indent=2) + "\n").encode())

@@ -17,7 +17,9 @@ revolute joints driven in joint torque:
 - **gear**: an FMU parameter named like a gear ratio N != 1 is accounted for
   by the input scale (1/N for a motor-torque input);
 - **gain window**: the inertia range the scenario states (``design.inertia_range``)
-  is within a factor :data:`STATED_FACTOR` of the identified one, and the arm can
+  is within a factor :data:`STATED_FACTOR` of the identified one; the window
+  [K_min, K_max(h)] of the scenario's gains over the identified range is open
+  and reachable under a stated ``controller.deployment.gain_bound``; the arm can
   hold itself within the deployment's ``u_max``.  The command's unit cannot be
   seen from the FMU (an arm with M/N and G/N moves the same), so only these
   stated values or the FMU's own gear parameters can reveal a factor left out.
@@ -170,6 +172,35 @@ def holding_check(scenario: Scenario, responses: Sequence[PoseResponse]) -> Chec
     return Check("holding torque", "flag", f"{text}: {where}")
 
 
+def gain_window_check(scenario: Scenario, identified: tuple[float, float]) -> Check:
+    """Check the gain window of the scenario's gains over the identified range.
+
+    The window must be open (K_min below K_max(h) in sampled mode), and a bound
+    the scenario states on K (``controller.deployment.gain_bound``) must reach K_min.
+    """
+    from dataclasses import replace
+
+    from fmu_ctrl.exceptions import InputError
+    from fmu_ctrl.review.design import scenario_gain_bounds  # python-control: only now
+
+    try:
+        bounds = scenario_gain_bounds(replace(scenario, inertia_range=identified))
+    except InputError as exc:
+        return Check("gain window", "unknown", str(exc))
+    if bounds.k_min is None:
+        return Check("gain window", "unknown", bounds.note or "no constant gain stabilises")
+    k_max = math.inf if bounds.k_max is None else bounds.k_max
+    text = f"K_min = {bounds.k_min:.4g}, K_max(h) = {k_max:.4g} for the scenario's gains"
+    if not bounds.k_min < k_max:
+        return Check("gain window", "flag", f"{text}: empty (m- tiny against m+: a unit error?)")
+    deployment = scenario.controller.deployment
+    bound = deployment.gain_bound if deployment is not None else None
+    if bound is not None and bound < bounds.k_min:
+        return Check("gain window", "flag", f"{text}: controller.deployment.gain_bound "
+                     f"{bound:g} is below K_min (a factor in plant.inputs' scale?)")  # fmt: skip
+    return Check("gain window", "ok", text)
+
+
 def mapping_checks(
     scenario: Scenario, found: Identification, gears: Sequence[GearParameter]
 ) -> list[Check]:
@@ -180,5 +211,6 @@ def mapping_checks(
         gravity_check(found.responses),
         gear_check(scenario, gears),
         stated_range_check(scenario, found.inertia_range),
+        gain_window_check(scenario, found.inertia_range),
         holding_check(scenario, found.responses),
     ]

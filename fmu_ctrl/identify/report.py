@@ -27,10 +27,8 @@ def design_block(found: Identification) -> dict:
     return {"design": {"inertia_range": [low, high]}}
 
 
-def report_lines(
-    source: str, found: Identification, checks: list[Check], window: tuple[str, str]
-) -> list[str]:
-    """Return the text report: the experiments, the range, the gain window, the checks."""
+def report_lines(source: str, found: Identification, checks: list[Check]) -> list[str]:
+    """Return the text report: the experiments, the range, the checks, the design block."""
     bench, (low, high) = found.bench, found.inertia_range
     poses = len(found.responses)
     lines = [
@@ -43,7 +41,6 @@ def report_lines(
         + " (the mapped command's unit)",
         f"inertia range m- = {low:.6g}, m+ = {high:.6g} "
         "(singular values of kappa^-1 M over the poses)",
-        f"gain window   K_min = {window[0]}, K_max(h) = {window[1]} (with the scenario's gains)",
         "checks of the mapping:",
     ]
     lines += [f"  {c.verdict:<7} {c.name}: {c.text}" for c in checks]

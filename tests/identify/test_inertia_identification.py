@@ -176,3 +176,16 @@ def test_the_printed_block_is_json_to_paste(capsys):
     assert lines[-2] == "design block for the scenario:"
     low, high = json.loads(lines[-1])["design"]["inertia_range"]
     assert_within((low, high), builtin_inertia_range({}))
+
+
+def test_a_gain_bound_below_k_min_of_the_identified_range_is_flagged(tmp_path, capsys):
+    document = json.loads((SCENARIOS / "deployed.json").read_text())
+    path = tmp_path / "deployed.json"
+    path.write_text(json.dumps(document))
+    status, verdicts = run_identify(capsys, path, "--grid", 2)
+    assert status == 0, verdicts  # u_max 150 N m holds the paper's arm, the window is open
+    assert verdicts["gain window"] == verdicts["holding torque"] == "ok"
+    document["controller"]["deployment"]["gain_bound"] = 1.0e-3
+    path.write_text(json.dumps(document))
+    status, verdicts = run_identify(capsys, path, "--grid", 2)
+    assert status == 1 and verdicts["gain window"] == "flag"
