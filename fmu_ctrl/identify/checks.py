@@ -190,7 +190,8 @@ def gain_window_check(scenario: Scenario, identified: tuple[float, float]) -> Ch
     if bounds.k_min is None:
         return Check("gain window", "unknown", bounds.note or "no constant gain stabilises")
     k_max = math.inf if bounds.k_max is None else bounds.k_max
-    text = f"K_min = {bounds.k_min:.4g}, K_max(h) = {k_max:.4g} for the scenario's gains"
+    upper = "no K_max (continuous mode)" if bounds.k_max is None else f"K_max(h) = {k_max:.4g}"
+    text = f"K_min = {bounds.k_min:.4g}, {upper} for the scenario's gains"
     if not bounds.k_min < k_max:
         return Check("gain window", "flag", f"{text}: empty (m- tiny against m+: a unit error?)")
     deployment = scenario.controller.deployment
