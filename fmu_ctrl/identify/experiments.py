@@ -17,7 +17,7 @@ import numpy as np
 
 from fmu_ctrl.exceptions import InputError
 from fmu_ctrl.fmu.plant import open_plant
-from fmu_ctrl.fmu.preflight import ResolvedFmu, resolve_fmu
+from fmu_ctrl.fmu.preflight import ResolvedFmu, resolve_fmu, variable_by_name
 from fmu_ctrl.scenario.scenario import PlantConfig, Scenario, Signal
 from fmu_ctrl.sim.sampled import HELD_INPUT_PLANTS
 
@@ -85,10 +85,15 @@ def bench_for(scenario: Scenario) -> Bench:
     """
     simulation = scenario.simulation
     sampled = simulation.mode == "sampled" and simulation.period is not None
+    fmu = resolve_fmu(scenario.plant)
+    start = start_pose_signals(scenario)
+    for i, signal in enumerate(start):  # named here, not as plant.parameters, if one is wrong
+        role = f"plant.start_positions[{i}]"
+        variable_by_name(fmu.description, signal.name, ("parameter",), role, fmu.path)
     return Bench(
-        fmu=resolve_fmu(scenario.plant),
+        fmu=fmu,
         config=scenario.plant,
-        start=start_pose_signals(scenario),
+        start=start,
         joints=scenario.joints,
         period=float(simulation.period) if sampled else 1.0e-3,
         substeps=simulation.substeps if sampled else 1,

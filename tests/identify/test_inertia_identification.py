@@ -160,14 +160,20 @@ def test_a_position_scale_that_disagrees_with_the_start_pose_is_flagged(
     assert status == 1 and verdicts["start pose"] == "flag"
 
 
-def test_an_fmu_file_without_start_positions_is_one_line_of_bad_input(geared_fmu, tmp_path, capsys):
+@pytest.mark.parametrize("change", ["missing", "unknown name"])
+def test_bad_start_positions_are_one_line_of_bad_input(geared_fmu, tmp_path, capsys, change):
     path = geared_scenario(tmp_path, geared_fmu)
     document = json.loads(path.read_text())
-    del document["plant"]["start_positions"]
+    if change == "missing":
+        del document["plant"]["start_positions"]
+    else:
+        document["plant"]["start_positions"][1]["name"] = "axis[2].startAngle"
     path.write_text(json.dumps(document))
     assert main(["identify", str(path)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "plant.start_positions" in err[0]
+    assert len(err) == 1 and "plant.start_positions" in err[0], err
+    if change != "missing":
+        assert "plant.start_positions[1]" in err[0] and "axis[2].startAngleDeg" in err[0], err
 
 
 def test_the_printed_block_is_json_to_paste(capsys):
