@@ -6,6 +6,7 @@ helpers (paths, running the CLI) are in the ``helpers`` package.
 """
 
 import json
+import sys
 import uuid
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -15,6 +16,7 @@ from fmpy.fmi2 import fmi2ModelExchange
 from helpers import PAPER
 from helpers.fmu_instance import Instance
 from helpers.fmus import FAULT_GUID, FAULTS, INTERFACE, ExtractedFMU, build_fault_fmu, extract_fmu
+from helpers.vendor_fmus import build_vendor_fmu
 
 from fmu_ctrl.builtin.build import builtin_plant_fmu
 
@@ -98,6 +100,20 @@ def fault_fmu(tmp_path_factory) -> Callable[..., Path]:
         return cache[key]
 
     return make
+
+
+@pytest.fixture(scope="session")
+def geared_fmu(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The geared vendor arm of ``tests/data/vendor/geared_arm.py``, built with pythonfmu."""
+    return build_vendor_fmu("geared_arm.py", tmp_path_factory.mktemp("geared"))
+
+
+@pytest.fixture
+def restore_sys_path() -> Iterator[None]:
+    """Undo pythonfmu's sys.path edits: each instance puts its resources folder first, for good."""
+    saved = list(sys.path)
+    yield
+    sys.path[:] = saved
 
 
 #: Each test file's and each test's wall time from the last ``--store-durations`` run,

@@ -11,7 +11,6 @@ to the last digit written (difference 0); the bound is 1e-9.
 
 import csv
 import json
-import sys
 from pathlib import Path
 
 import pytest
@@ -23,6 +22,8 @@ from helpers.vendor_fmus import build_vendor_fmu
 TOLERANCE = 1.0e-9
 STOP = 2.0  # s: 10 000 control periods of 0.2 ms
 
+pytestmark = pytest.mark.usefixtures("restore_sys_path")  # pythonfmu FMUs run in-process
+
 
 @pytest.fixture(scope="module")
 def fmus(tmp_path_factory: pytest.TempPathFactory) -> dict[int, Path]:
@@ -31,13 +32,6 @@ def fmus(tmp_path_factory: pytest.TempPathFactory) -> dict[int, Path]:
         2: build_vendor_fmu("vendor_arm.py", folder),
         3: build_vendor_fmu("vendor_arm_fmi3.py", folder, "vendor_arm.py", builder="pythonfmu3"),
     }
-
-
-@pytest.fixture(autouse=True)
-def restore_sys_path():
-    saved = list(sys.path)
-    yield
-    sys.path[:] = saved
 
 
 def results(fmu: Path, folder: Path) -> list[dict[str, str]]:

@@ -3,12 +3,10 @@ degree warning over the whole first second."""
 
 import json
 import math
-import sys
 import warnings
 
 import pytest
 from helpers import SCENARIOS
-from helpers.vendor_fmus import build_vendor_fmu
 
 from fmu_ctrl.cli.main import main
 from fmu_ctrl.exceptions import MappingWarning
@@ -27,6 +25,9 @@ def test_angle_units_are_read_from_the_words_of_a_name(name, unit):
     assert angle_unit_of_name(name) == unit
 
 
+pytestmark = pytest.mark.usefixtures("restore_sys_path")  # pythonfmu FMUs run in-process
+
+
 def test_gear_parameters_are_found_by_word_and_unit_ratios_skipped():
     found = gear_parameters([("axis[1].gearRatio", "100"), ("joint2.gear_ratio", "-50"),
                              ("drive.ratio", "1"), ("gearbox", "3"), ("radius", "0.1"),
@@ -34,19 +35,6 @@ def test_gear_parameters_are_found_by_word_and_unit_ratios_skipped():
     assert [(g.name, g.ratio) for g in found] == [("axis[1].gearRatio", 100.0),
                                                   ("joint2.gear_ratio", -50.0)]  # fmt: skip
     assert name_words("axis[1].gearRatio") == ["axis", "1", "gear", "ratio"]
-
-
-@pytest.fixture(scope="module")
-def geared_fmu(tmp_path_factory):
-    return build_vendor_fmu("geared_arm.py", tmp_path_factory.mktemp("geared"))
-
-
-@pytest.fixture(autouse=True)
-def restore_sys_path():
-    """pythonfmu's wrapper puts each instance's resources folder on sys.path and leaves it."""
-    saved = list(sys.path)
-    yield
-    sys.path[:] = saved
 
 
 def test_inspect_hints_degrees_and_gears_of_the_geared_arm(geared_fmu, capsys):

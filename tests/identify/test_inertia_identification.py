@@ -9,13 +9,11 @@ geared arm mapped wrongly: gear factor left out, degrees read as radians.
 
 import json
 import math
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 from helpers import PAPER, SCENARIOS
-from helpers.vendor_fmus import build_vendor_fmu
 
 from fmu_ctrl.cli.main import main
 from fmu_ctrl.identify.run import identify
@@ -25,6 +23,9 @@ from fmu_ctrl.scenario.scenario import load_scenario
 TOLERANCE = 0.10  # the issue's bound; measured: ~1e-6 relative on both arms
 DEG = math.pi / 180.0
 GEARS, ROTORS = (100.0, 60.0), (2.0e-5, 3.0e-5)  # geared_arm.py's defaults
+
+
+pytestmark = pytest.mark.usefixtures("restore_sys_path")  # pythonfmu FMUs run in-process
 
 
 def geared_range() -> tuple[float, float]:
@@ -39,19 +40,6 @@ def geared_range() -> tuple[float, float]:
     m[:, 1, 1] = i2 + r2
     values = np.linalg.eigvalsh(m)
     return float(values.min()), float(values.max())
-
-
-@pytest.fixture(scope="module")
-def geared_fmu(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    return build_vendor_fmu("geared_arm.py", tmp_path_factory.mktemp("geared"))
-
-
-@pytest.fixture(autouse=True)
-def restore_sys_path():
-    """pythonfmu's wrapper puts each instance's resources folder on sys.path and leaves it."""
-    saved = list(sys.path)
-    yield
-    sys.path[:] = saved
 
 
 def geared_scenario(
