@@ -37,6 +37,7 @@ def test_gear_parameters_are_found_by_word_and_unit_ratios_skipped():
     assert name_words("axis[1].gearRatio") == ["axis", "1", "gear", "ratio"]
 
 
+@pytest.mark.subprocess  # the geared FMU is built by pythonfmu in a subprocess
 def test_inspect_hints_degrees_and_gears_of_the_geared_arm(geared_fmu, capsys):
     assert main(["inspect", str(geared_fmu)]) == 0
     text = capsys.readouterr().out
@@ -76,6 +77,7 @@ def test_motion_within_a_turn_and_motion_after_the_first_second_do_not_warn():
     assert checked(rows(lambda t: (0.0 if t < 1.05 else 40.0 * (t - 1.05), 0.0), 3.0)) == []
 
 
+@pytest.mark.subprocess
 def test_a_run_reading_degrees_as_radians_from_zero_warns_before_it_diverges(
     geared_fmu, tmp_path, capsys
 ):

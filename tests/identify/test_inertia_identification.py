@@ -25,7 +25,10 @@ DEG = math.pi / 180.0
 GEARS, ROTORS = (100.0, 60.0), (2.0e-5, 3.0e-5)  # geared_arm.py's defaults
 
 
-pytestmark = pytest.mark.usefixtures("restore_sys_path")  # pythonfmu FMUs run in-process
+#: pythonfmu FMUs run in-process; every test here runs dozens of FMU instances
+#: (seconds each, and a pythonfmu build: a subprocess) until the stored durations say so.
+pytestmark = [pytest.mark.usefixtures("restore_sys_path"), pytest.mark.slow,
+              pytest.mark.subprocess]  # fmt: skip
 
 
 def geared_range() -> tuple[float, float]:
