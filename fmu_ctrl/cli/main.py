@@ -23,6 +23,7 @@ from fmu_ctrl.cli import (
     check_gains,
     export_controller,
     export_ssp,
+    identify,
     inspect,
     simulate,
     sweep,
@@ -36,7 +37,7 @@ from fmu_ctrl.sim.status import EXIT_FAILED, EXIT_INPUT, EXIT_INTERRUPTED
 
 #: The sub-commands, in the order ``--help`` lists them: the one registry of commands.
 COMMANDS = (simulate, inspect, check_gains, validate, sweep, build_plant, export_controller,
-            export_ssp, tune)  # fmt: skip
+            export_ssp, tune, identify)  # fmt: skip
 
 
 def build_parser() -> argparse.ArgumentParser:

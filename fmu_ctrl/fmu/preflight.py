@@ -21,7 +21,7 @@ from fmpy.model_description import ModelDescription, ScalarVariable, Unit
 from fmu_ctrl.exceptions import FmuError
 from fmu_ctrl.fmu.archive import ArchiveFacts, check_fmu_archive
 from fmu_ctrl.fmu.interface import FmuInterface, FmuUnit, FmuVariable
-from fmu_ctrl.fmu.units import SI_BASE_UNITS, command_unit_label
+from fmu_ctrl.fmu.units import SI_BASE_UNITS, TORQUE, command_unit_label
 from fmu_ctrl.scenario.scenario import CO_SIMULATION, MODEL_EXCHANGE, PlantConfig
 
 
@@ -34,6 +34,7 @@ class FmuIdentity:
     guid: str
     sha256: str
     interface: str = ""  # the FMI interface driven; "" when not known (a crashed child)
+    fmi_version: str = ""  # the model description's fmiVersion ("2.0", "3.0")
 
 
 def plant_fmu_path(config: PlantConfig) -> Path:
@@ -141,7 +142,10 @@ def resolve_fmu(config: PlantConfig) -> ResolvedFmu:
     path = plant_fmu_path(config)
     archive = check_fmu_archive(path, config.archive_limits, config.compile_sources)
     description = parsed_model_description(path)
-    identity = FmuIdentity(str(path), description.modelName, description.guid, file_sha256(path))
+    identity = FmuIdentity(
+        str(path), description.modelName, description.guid, file_sha256(path),
+        fmi_version=description.fmiVersion,
+    )  # fmt: skip
     libraries: dict[str, Path] = {}
     if not archive.binaries:  # only with compile_sources: the archive check refuses otherwise
         from fmu_ctrl.fmu.sources import compiled_libraries
@@ -209,9 +213,21 @@ def mapped_command_unit(path: Path, config: PlantConfig) -> str:
     str
         For axis labels, e.g. ``"N.m"``; see :func:`fmu_ctrl.fmu.units.command_unit_label`.
     """
-    declared = {v.name: v.unit for v in read_interface(path).variables}
-    units = [declared.get(s.name, "") for s in config.inputs]
-    return command_unit_label(units, [s.scale for s in config.inputs])
+    interface = read_interface(path)
+    variables = {v.name: v for v in interface.variables}
+    units, scales = [], []
+    for signal in config.inputs:
+        v = variables.get(signal.name)
+        unit = interface.unit_of(v) if v is not None else None
+        if unit is not None and unit.exponents == TORQUE and unit.factor is not None:
+            # A torque input's mapping makes u a joint torque in N.m, whatever else the
+            # scale does at the FMU (kN.m, a motor torque behind a gear N: 1/N).
+            units.append("N.m")
+            scales.append(1.0)
+        else:
+            units.append(v.unit if v is not None else "")
+            scales.append(signal.scale)
+    return command_unit_label(units, scales)
 
 
 def chosen_interface(
