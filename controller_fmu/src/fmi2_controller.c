@@ -9,7 +9,9 @@
  * qd_d_external when external_reference is true), computes the command u and
  * every recorded term from them, holds them as outputs until the next
  * fmi2DoStep, and advances the controller's state over h, as
- * fmu_ctrl/sampled.py's loop does.  The outputs do not depend on
+ * fmu_ctrl/sim/sampled.py's loop does.  q, qd and the plant's command u_plant
+ * are in the plant's units, scaled by fmi2_sampled.c (q_scale, qd_scale,
+ * u_scale); every other variable is in the controller's.  The outputs do not depend on
  * the inputs of the same instant (ModelStructure dependencies=""), so an
  * importer that steps every FMU and then transfers outputs sees the command
  * one period later: a one-sample computation delay.  Before the first step
@@ -37,6 +39,7 @@ typedef struct {
     double start_time;        /* of the experiment, at fmi2ExitInitializationMode */
     unsigned long samples;    /* fmi2DoStep calls completed since initialization */
     double xi[N_STATE], dxi[N_STATE], scratch[4 * N_JOINTS + N_NODES];
+    double q[N_JOINTS], qd[N_JOINTS]; /* of the sample, in the law's units (fmi2_sampled.c) */
     NpidParameters p;         /* points into r */
     NpidDeployment d;         /* the deployment layer's parameters (points into r) */
     NpidDeploymentState ds;   /* its state, in the arrays below */
@@ -99,7 +102,7 @@ static const char *bad_parameters(const double *r)
     if (!(r[VR_DISCRETIZATION] == NPID_EULER || r[VR_DISCRETIZATION] == NPID_EXACT)) {
         return "discretization (must be 1 or 2)";
     }
-    return NULL;
+    return sampled_bad_mapping(r);
 }
 
 static void set_parameters(ControllerData *cd, const double *r)
@@ -186,26 +189,29 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
     fmi2Status status;
 
     (void)noSetFMUStatePriorToCurrentPoint;
-    status = sampled_step_begin(inst, currentCommunicationPoint, communicationStepSize, &t);
+    if (inst == NULL) {
+        return fmi2Error;
+    }
+    cd = (ControllerData *)inst->data;
+    status = sampled_step_begin(inst, currentCommunicationPoint, communicationStepSize, &t,
+                                cd->q, cd->qd);
     if (status != fmi2OK) {
         return status;
     }
-    cd = (ControllerData *)inst->data;
     h = inst->r[VR_PERIOD];
     terms = inst->r + VR_Q_D;
     if (inst->r[VR_DEPLOYMENT] != 0.0) {
-        npid_deploy(&cd->p, &cd->d, &cd->ds, h, t, cd->xi, inst->r + VR_Q, inst->r + VR_QD,
-                    terms, cd->dxi, cd->scratch);
+        npid_deploy(&cd->p, &cd->d, &cd->ds, h, t, cd->xi, cd->q, cd->qd, terms, cd->dxi,
+                    cd->scratch);
         npid_deploy_advance(&cd->p, &cd->d, h, cd->xi, cd->dxi);
         inst->r[VR_U_CMD + 2 * N_JOINTS] = cd->ds.guard;
         inst->r[VR_U_CMD + 2 * N_JOINTS + 1] = cd->ds.k_applied;
     } else {
-        npid_evaluate(&cd->p, cd->xi, inst->r + VR_Q, inst->r + VR_QD, terms, cd->dxi,
-                      cd->scratch);
+        npid_evaluate(&cd->p, cd->xi, cd->q, cd->qd, terms, cd->dxi, cd->scratch);
         npid_advance(N_STATE, h, cd->xi, cd->dxi);
     }
     cd->samples++;
-    inst->time = t + h;
+    sampled_step_end(inst, t);
     return fmi2OK;
 }
 

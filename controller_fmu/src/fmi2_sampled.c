@@ -2,8 +2,16 @@
  * fmi2_sampled.c - what the sampled controller FMUs (fmi2_controller.c, the
  * Nussbaum PID; fmi2_switching.c, the sign-switching PID) share beyond the
  * FMI glue of plant_fmu/src/fmi2_common.c: the capabilities they lack and
- * the status queries of a synchronous fmi2DoStep, and the start of every
- * step (the checks of the call, the reference of the sample).
+ * the status queries of a synchronous fmi2DoStep, the start of every step
+ * (the checks of the call, the reference of the sample, the measured q and
+ * qd in the law's units) and its end (the command in the plant's units).
+ *
+ * The mapping's unit scales are the FMU's parameters q_scale, qd_scale and
+ * u_scale, applied here as the Python master applies them
+ * (fmu_ctrl/fmu/plant.py): q = q_scale * (the plant's reading), the plant's
+ * input u_plant = u_scale * u.  So an importer connects the plant and this
+ * FMU without any transformation on the connections; the law (and every
+ * recorded term, u included) is in the controller's units.
  */
 #include <math.h>
 #include <stddef.h>
@@ -15,19 +23,46 @@
 /* A communication point or step size this close (relative) is the expected one. */
 #define TIME_TOLERANCE 1e-9
 
-static int finite_inputs(const Instance *inst)
+const char *sampled_bad_mapping(const double *r)
 {
     int i;
 
     for (i = 0; i < N_JOINTS; i++) {
-        if (!isfinite(inst->r[VR_Q + i]) || !isfinite(inst->r[VR_QD + i])) {
+        if (r[VR_Q_SCALE + i] == 0.0 || r[VR_QD_SCALE + i] == 0.0 || r[VR_U_SCALE + i] == 0.0) {
+            return "q_scale, qd_scale and u_scale (must be nonzero)";
+        }
+    }
+    return NULL;
+}
+
+/* q and qd of the law from the plant's readings; 0 if one of them is not finite. */
+static int scaled_inputs(const Instance *inst, double q[], double qd[])
+{
+    int i;
+
+    for (i = 0; i < N_JOINTS; i++) {
+        q[i] = inst->r[VR_Q + i] * inst->r[VR_Q_SCALE + i];
+        qd[i] = inst->r[VR_QD + i] * inst->r[VR_QD_SCALE + i];
+        if (!isfinite(q[i]) || !isfinite(qd[i])) {
             return 0;
         }
     }
     return 1;
 }
 
-fmi2Status sampled_step_begin(Instance *inst, fmi2Real current, fmi2Real step, double *t)
+void sampled_step_end(Instance *inst, double t)
+{
+    const double *u = inst->r + VR_Q_D + NPID_T_U(N_JOINTS);
+    int i;
+
+    for (i = 0; i < N_JOINTS; i++) {
+        inst->r[VR_U_PLANT + i] = u[i] * inst->r[VR_U_SCALE + i];
+    }
+    inst->time = t + inst->r[VR_PERIOD];
+}
+
+fmi2Status sampled_step_begin(Instance *inst, fmi2Real current, fmi2Real step, double *t,
+                              double q[], double qd[])
 {
     const char *fn = "fmi2DoStep";
     double start, h, *terms;
@@ -48,8 +83,8 @@ fmi2Status sampled_step_begin(Instance *inst, fmi2Real current, fmi2Real step, d
         return fail(inst, fn, "communication point %.17g, expected %.17g (sample %lu)", current,
                     *t, samples);
     }
-    if (!finite_inputs(inst)) {
-        return fail(inst, fn, "non-finite q or qd at t = %g", *t);
+    if (!scaled_inputs(inst, q, qd)) {
+        return fail(inst, fn, "non-finite q or qd (after q_scale, qd_scale) at t = %g", *t);
     }
     terms = inst->r + VR_Q_D;
     if (inst->r[VR_EXTERNAL_REFERENCE] != 0.0) {

@@ -3,7 +3,8 @@
  * (fmi2_sampled.c), and the hooks it needs from each FMU's model code.
  * The FMU's controller_description.h supplies N_JOINTS and the value
  * references VR_Q, VR_QD, VR_Q_D (the terms, NPID_T_* layout first),
- * VR_PERIOD and the external reference's.
+ * VR_U_PLANT, VR_PERIOD, the external reference's and the mapping's
+ * (VR_Q_SCALE, VR_QD_SCALE, VR_U_SCALE).
  */
 #ifndef FMI2_SAMPLED_H
 #define FMI2_SAMPLED_H
@@ -17,12 +18,20 @@ void sampled_clock(const Instance *inst, double *start_time, unsigned long *samp
 /* The built-in reference's parameters (npid_reference reads joints and the cosines). */
 const NpidParameters *sampled_reference(const Instance *inst);
 
+/* Why the mapping's scales cannot run the controller (a zero scale), or NULL. */
+const char *sampled_bad_mapping(const double *r);
+
 /*
  * The start of fmi2DoStep: the call admitted, the communication point and
- * step checked against sample k at start + k h, q and qd finite, the
- * reference of sample t (*t) in r[VR_Q_D + NPID_T_Q_REF], r[VR_Q_D + NPID_T_QD_REF].
- * fmi2OK, or fmi2Error with the reason logged.
+ * step checked against sample k at start + k h, the law's q and qd (the
+ * plant's readings times q_scale, qd_scale; N_JOINTS each) in q, qd and
+ * finite, the reference of sample t (*t) in r[VR_Q_D + NPID_T_Q_REF],
+ * r[VR_Q_D + NPID_T_QD_REF].  fmi2OK, or fmi2Error with the reason logged.
  */
-fmi2Status sampled_step_begin(Instance *inst, fmi2Real current, fmi2Real step, double *t);
+fmi2Status sampled_step_begin(Instance *inst, fmi2Real current, fmi2Real step, double *t,
+                              double q[], double qd[]);
+
+/* The end of a successful fmi2DoStep at sample t: u_plant = u_scale * u, time t + h. */
+void sampled_step_end(Instance *inst, double t);
 
 #endif /* FMI2_SAMPLED_H */

@@ -10,7 +10,8 @@
  * outputs until the next step and advances the state by forward Euler, as
  * fmu_ctrl/sim/sampled.py's loop does.  The equations are in
  * sign_switching.c and, with the parameter "deployment" true,
- * switching_deployment.c; nothing here computes the law.
+ * switching_deployment.c; nothing here computes the law.  q, qd and u_plant
+ * are in the plant's units (fmi2_sampled.c applies the mapping's scales).
  */
 #include <math.h>
 #include <stddef.h>
@@ -28,6 +29,7 @@ typedef struct {
     double start_time;        /* of the experiment, at fmi2ExitInitializationMode */
     unsigned long samples;    /* fmi2DoStep calls completed since initialization */
     double xi[N_STATE], dxi[N_STATE];
+    double q[N_JOINTS], qd[N_JOINTS]; /* of the sample, in the law's units (fmi2_sampled.c) */
     SswParameters p;          /* the law and its switching rule */
     NpidParameters reference; /* the built-in reference (points into r) */
     NpidDeployment d;         /* the deployment layer's parameters (points into r) */
@@ -93,7 +95,7 @@ static const char *bad_parameters(const double *r)
     if (!(r[VR_ANTI_WINDUP] >= NPID_AW_NONE && r[VR_ANTI_WINDUP] <= NPID_AW_FREEZE)) {
         return "anti_windup (must be 1, 2 or 3)";
     }
-    return NULL;
+    return sampled_bad_mapping(r);
 }
 
 static void set_parameters(ControllerData *cd, const double *r)
@@ -187,15 +189,19 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
     fmi2Status status;
 
     (void)noSetFMUStatePriorToCurrentPoint;
-    status = sampled_step_begin(inst, currentCommunicationPoint, communicationStepSize, &t);
+    if (inst == NULL) {
+        return fmi2Error;
+    }
+    cd = (ControllerData *)inst->data;
+    status = sampled_step_begin(inst, currentCommunicationPoint, communicationStepSize, &t,
+                                cd->q, cd->qd);
     if (status != fmi2OK) {
         return status;
     }
-    cd = (ControllerData *)inst->data;
     h = inst->r[VR_PERIOD];
     terms = inst->r + VR_Q_D;
-    q = inst->r + VR_Q;
-    qd = inst->r + VR_QD;
+    q = cd->q;
+    qd = cd->qd;
     if (cd->samples == 0) {
         ssw_start(&cd->p, cd->xi, q, qd, terms);
     }
@@ -209,6 +215,6 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
     }
     npid_advance(N_STATE, h, cd->xi, cd->dxi);
     cd->samples++;
-    inst->time = t + h;
+    sampled_step_end(inst, t);
     return fmi2OK;
 }

@@ -16,6 +16,8 @@ def add_parser(commands: Commands) -> None:
     )
     export.add_argument("scenario", type=Path, help="scenario JSON file")
     export.add_argument("-o", "--output", type=Path, required=True, help="FMU file to write")
+    export.add_argument("--fmi-version", type=int, choices=(2, 3), default=2,
+                        help="FMI version of the FMU (co-simulation either way; default 2)")  # fmt: skip
     export.set_defaults(handler=run)
 
 
@@ -27,6 +29,6 @@ def run(args: argparse.Namespace) -> int:
 
     refuse_unsafe_target(args.output)  # before the compiler runs
     scenario = load_scenario(args.scenario)
-    path = export_controller(scenario, args.output, fmu_kind(scenario))
+    path = export_controller(scenario, args.output, fmu_kind(scenario), args.fmi_version)
     print(f"wrote {quote_text(str(path))}")
     return EXIT_OK

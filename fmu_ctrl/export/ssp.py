@@ -35,8 +35,9 @@ from pyssp_standard.ssd import Component, Connector, DefaultExperiment, Paramete
 
 from fmu_ctrl.builtin.build import builtin_plant_fmu, write_zip
 from fmu_ctrl.exceptions import InputError
-from fmu_ctrl.export.controller_fmu import export_controller, scenario_period
-from fmu_ctrl.export.controller_fmu import variables as controller_variables
+from fmu_ctrl.export.controller_fmu import export_controller
+from fmu_ctrl.export.controller_variables import scenario_period
+from fmu_ctrl.export.controller_variables import variables as controller_variables
 from fmu_ctrl.export.switching_fmu import fmu_kind
 from fmu_ctrl.files import replace_file
 from fmu_ctrl.fmu.preflight import read_interface

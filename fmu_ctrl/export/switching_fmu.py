@@ -2,12 +2,12 @@
 
 Everything else (model description, C table, GUID, compile, zip) is
 :mod:`fmu_ctrl.export.controller_fmu`'s, which serves every
-:class:`~fmu_ctrl.export.controller_fmu.ControllerKind`.  The inputs, the
-reference parameters and the period are the Nussbaum PID FMU's; the
+:class:`~fmu_ctrl.export.controller_variables.ControllerKind`.  The inputs, the
+reference parameters, the period and the mapping's scales are the Nussbaum PID FMU's; the
 outputs are the same terms in the same layout (zeta, kappa_Delta and
 psi_hat_norm 0, N = -d_1, K_eff = K) followed by ``direction[i]`` and
-``switches[i]`` (``SSW_T_*`` of ``sign_switching.h``) and the deployment
-layer's; the parameters are this controller's (gamma, gain, the switching
+``switches[i]`` (``SSW_T_*`` of ``sign_switching.h``), the deployment
+layer's and the plant's command; the parameters are this controller's (gamma, gain, the switching
 rule, the initial directions) and the part of the deployment layer that acts
 on it (guard, limits, anti-windup, soft start).
 """
@@ -17,7 +17,7 @@ from __future__ import annotations
 from dataclasses import replace
 
 from fmu_ctrl.compiled.controller import EQUATION_SOURCES, SWITCHING_EQUATION_SOURCES
-from fmu_ctrl.export.controller_fmu import (
+from fmu_ctrl.export.controller_variables import (
     NUSSBAUM_KIND,
     SAMPLED_GLUE_SOURCES,
     ControllerKind,
@@ -25,10 +25,11 @@ from fmu_ctrl.export.controller_fmu import (
     deployment_groups,
     input_groups,
     joint_variables,
+    mapping_groups,
     parameter,
     reference_parameter_groups,
 )
-from fmu_ctrl.export.controller_fmu import output_groups as nussbaum_output_groups
+from fmu_ctrl.export.controller_variables import output_groups as nussbaum_output_groups
 from fmu_ctrl.scenario.scenario import Scenario
 
 #: The terms after the per-joint ones, in the ``NPID_T_*`` order the C terms share.
@@ -45,19 +46,20 @@ LAYER_PARAMETERS = ("VR_DEPLOYMENT", "VR_GAIN_GUARD_MARGIN", "VR_K_MAX", "VR_GAI
                     "VR_U_MAX", "VR_RATE_MAX", "VR_ANTI_WINDUP", "VR_SOFT_START")  # fmt: skip
 
 
-def output_groups(n: int) -> Groups:
+def output_groups(scenario: Scenario) -> Groups:
     """Return the outputs: the Nussbaum PID FMU's, with direction and switches after the terms.
 
     The scalars are described for this controller; direction[i] and
     switches[i] follow them, as ``SSW_T_*`` of ``sign_switching.h`` lays out
     the C terms.
     """
-    (terms_macro, terms), layer = nussbaum_output_groups(n)
+    n = scenario.joints
+    (terms_macro, terms), *rest = nussbaum_output_groups(scenario)
     described = dict(SCALAR_TERMS)
     terms = [replace(v, description=described.get(v.name, v.description)) for v in terms]
     terms += joint_variables(n, "direction", "output", "sign d_i applied to joint i")
     terms += joint_variables(n, "switches", "output", "sign switches of joint i so far")
-    return [(terms_macro, terms), layer]
+    return [(terms_macro, terms), *rest]
 
 
 def law_parameter_groups(scenario: Scenario) -> Groups:
@@ -86,10 +88,11 @@ def switching_groups(scenario: Scenario) -> Groups:
     """Return every variable of the FMU in value-reference order, as (C base macro, group)."""
     layer = [g for g in deployment_groups(scenario) if g[0] in LAYER_PARAMETERS]
     return [
-        *input_groups(scenario.joints),
-        *output_groups(scenario.joints),
+        *input_groups(scenario),
+        *output_groups(scenario),
         *law_parameter_groups(scenario),
         *reference_parameter_groups(scenario),
+        *mapping_groups(scenario),  # before the layer's (fmi2_switching.c checks those >= 0)
         *layer,
     ]
 

@@ -332,12 +332,14 @@ NO_VARIABLES(Int8, fmi3Int8)
 NO_VARIABLES(UInt8, fmi3UInt8)
 NO_VARIABLES(Int16, fmi3Int16)
 NO_VARIABLES(UInt16, fmi3UInt16)
-NO_VARIABLES(Int32, fmi3Int32)
 NO_VARIABLES(UInt32, fmi3UInt32)
 NO_VARIABLES(Int64, fmi3Int64)
 NO_VARIABLES(UInt64, fmi3UInt64)
-NO_VARIABLES(Boolean, fmi3Boolean)
 NO_VARIABLES(String, fmi3String)
+#ifndef FMI3_TYPED_INT32_BOOLEAN /* defined: controller_fmu/src/fmi3_typed.c has them */
+NO_VARIABLES(Int32, fmi3Int32)
+NO_VARIABLES(Boolean, fmi3Boolean)
+#endif
 
 fmi3Status fmi3GetBinary(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
                          size_t valueSizes[], fmi3Binary values[], size_t nValues)
