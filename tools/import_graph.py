@@ -38,7 +38,7 @@ PURE = "controllers"
 PURE_MAY_IMPORT = frozenset({"exceptions"})
 #: Third-party packages and where they may be imported: a module, or a subpackage and all in it.
 CONFINED = {
-    "fmpy": frozenset({"fmu"}),
+    "fmpy": frozenset({"fmu", "export.container"}),  # the container FMU is fmpy's
     "control": frozenset({"review.stability"}),
     "matplotlib": frozenset({"outputs.plots", "review.plots", "sweep.plots", "tune.plots"}),
     "optuna": frozenset({"tune"}),

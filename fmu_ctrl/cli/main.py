@@ -21,6 +21,7 @@ from fmu_ctrl import __version__
 from fmu_ctrl.cli import (
     build_plant,
     check_gains,
+    export_container,
     export_controller,
     export_ssp,
     identify,
@@ -37,7 +38,7 @@ from fmu_ctrl.sim.status import EXIT_FAILED, EXIT_INPUT, EXIT_INTERRUPTED
 
 #: The sub-commands, in the order ``--help`` lists them: the one registry of commands.
 COMMANDS = (simulate, inspect, check_gains, validate, sweep, build_plant, export_controller,
-            export_ssp, tune, identify)  # fmt: skip
+            export_ssp, export_container, tune, identify)  # fmt: skip
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -91,7 +91,8 @@ def _mappings(
     for name, kind, value in plant_parameter_values(scenario, plant.filename):
         mapping[_parameter(plant, name, kind, value)] = [(plant, variables[PLANT][name])]
     for name, kind, value in parameter_values(scenario, fmu_kind(scenario)):
-        mapping[_parameter(controller, name, kind, value)] = [(controller, variables[CONTROLLER][name])]
+        inner = variables[CONTROLLER][name]
+        mapping[_parameter(controller, name, kind, value)] = [(controller, inner)]
     for _, name, _, _ in (link for link in signals(scenario) if link[0] == PLANT):
         mapping[_output(plant, variables[PLANT][name])] = [(plant, variables[PLANT][name])]
     for inner in controller.modelDescription.modelVariables:
@@ -119,7 +120,8 @@ def _description(scenario: Scenario, token: str, mapping: dict) -> ModelDescript
     """Return the container's FMI 2.0 model description: ``time``, then the mapped variables."""
     period = scenario_period(scenario)
     time = ModelVariable(name="time", type="Real", causality="independent",
-                         variability="continuous", canHandleMultipleSetPerTimeInstant=False)  # fmt: skip
+                         variability="continuous",
+                         canHandleMultipleSetPerTimeInstant=False)  # fmt: skip
     variables = [time, *mapping]
     outputs = [v for v in variables if v.causality == "output"]
     return ModelDescription(
@@ -188,8 +190,9 @@ def export_container(scenario: Scenario, output: Path) -> Path:
         unzipped = folder / "container"
         unzipped.mkdir()
         create_container_fmu(configuration, unzipped, folder / "unused.fmu")
-        # Re-zipped deterministically (shutil.make_archive stamps the time) through the safe writer.
-        entries = {p.relative_to(unzipped).as_posix(): p for p in unzipped.rglob("*") if p.is_file()}
+        # Zipped again, deterministically (make_archive stamps the time), by the safe writer.
+        files = (p for p in unzipped.rglob("*") if p.is_file())
+        entries = {p.relative_to(unzipped).as_posix(): p for p in files}
         output.parent.mkdir(parents=True, exist_ok=True)
         replace_file(output, lambda handle: write_zip(handle, entries))
     return output
