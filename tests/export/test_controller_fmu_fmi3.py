@@ -53,8 +53,9 @@ def drive(fmu: Path, folder: Path, start: dict[str, object]) -> np.ndarray:
         modelIdentifier=md.coSimulation.modelIdentifier, instanceName="controller")  # fmt: skip
     real_set = slave.setFloat64 if fmi3 else slave.setReal
     real_get = slave.getFloat64 if fmi3 else slave.getReal
+    integer_set = slave.setInt32 if fmi3 else slave.setInteger
     setters = {"Real": real_set, "Float64": real_set, "Boolean": slave.setBoolean,
-               "Integer": getattr(slave, "setInteger", None), "Int32": getattr(slave, "setInt32", None)}  # fmt: skip
+               "Integer": integer_set, "Int32": integer_set}  # fmt: skip
     slave.instantiate()
     if not fmi3:
         slave.setupExperiment(startTime=0.0)
@@ -82,11 +83,20 @@ def drive(fmu: Path, folder: Path, start: dict[str, object]) -> np.ndarray:
 
 CASES = {
     # scenario: start values of each FMI type (a Real, an Integer, a Boolean) and scales != 1
-    "paper.json": {"gamma": 0.7, "nussbaum": 3, "external_reference": True, "q_scale[1]": 2.0,
-                   "u_scale[2]": 0.5},  # fmt: skip
+    "paper.json": {
+        "gamma": 0.7,
+        "nussbaum": 3,
+        "external_reference": True,
+        "q_scale[1]": 2.0,
+        "u_scale[2]": 0.5,
+    },  # fmt: skip
     "deployed.json": {"gamma": 0.6, "anti_windup": 2, "q_scale[2]": -1.0, "qd_scale[2]": -1.0},
-    "unknown_direction.json": {"gain": 3.0, "anti_windup": 2, "external_reference": True,
-                               "u_scale[1]": 2.0},  # fmt: skip
+    "unknown_direction.json": {
+        "gain": 3.0,
+        "anti_windup": 2,
+        "external_reference": True,
+        "u_scale[1]": 2.0,
+    },  # fmt: skip
     "unknown_direction_deployed.json": {"gain": 2.5, "soft_start": 0.05, "qd_scale[1]": 1.5},
 }
 
@@ -138,12 +148,12 @@ def test_fmi3_controller_refuses_model_exchange_and_bad_parameters(exported, tmp
     _, _, _, fmi3 = exported
     md = read_model_description(str(fmi3))
     unzipped = extract(str(fmi3), tmp_path / "x")
-    model = FMU3Model(guid=md.guid, unzipDirectory=unzipped,
-                      modelIdentifier=md.coSimulation.modelIdentifier, instanceName="me")  # fmt: skip
+    identity = {"guid": md.guid, "unzipDirectory": unzipped,
+                "modelIdentifier": md.coSimulation.modelIdentifier}  # fmt: skip
+    model = FMU3Model(**identity, instanceName="me")
     with pytest.raises(Exception, match="instantiate"):
         model.instantiate()
-    slave = FMU3Slave(guid=md.guid, unzipDirectory=unzipped,
-                      modelIdentifier=md.coSimulation.modelIdentifier, instanceName="cs")  # fmt: skip
+    slave = FMU3Slave(**identity, instanceName="cs")
     slave.instantiate()
     vr = {v.name: v.valueReference for v in md.modelVariables}
     slave.setFloat64([vr["u_scale[1]"]], [0.0])  # a zero scale cannot run the loop

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from helpers import ROOT
+from helpers.scaled_loop import PERIOD, loop_scenario, simulated_plant_q, with_default_controller
 from libcosimpy.CosimExecution import CosimExecution
 from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
 from libcosimpy.CosimObserver import CosimObserver
@@ -88,24 +89,38 @@ def test_ssd_and_ssv_validate_against_the_ssp_schemas(exported, tmp_path):
     for name in ("plant", "controller"):
         SSV(tmp_path / "resources" / f"{name}.ssv").__check_compliance__()
     text = (tmp_path / "SystemStructure.ssd").read_text()
-    assert 'baseStepSize="0.0001"' in text and "LinearTransformation" not in text  # unit scales
+    assert 'baseStepSize="0.0001"' in text and "LinearTransformation" not in text
+    assert '<oms:FixedStepMaster description="oms-ma" stepSize="0.0001"/>' in text
+    # Each connector has its plant end's unit, defined in ssd:Units; both ends alike.
+    unit = {(e.name, c.name): c.type_.unit for e in ssd.system.elements for c in e.connectors}
+    assert unit[("plant", "q[1]")] == unit[("controller", "q[1]")] == "rad"
+    assert unit[("plant", "qd[2]")] == unit[("controller", "qd[2]")] == "rad/s"
+    assert unit[("plant", "u[2]")] == unit[("controller", "u_plant[2]")] == "N.m"
+    assert set(ssd.units.units) == {"rad", "rad/s", "N.m"}
+    assert [SSV(tmp_path / "resources" / f"{n}.ssv").name for n in ("plant", "controller")] == [
+        "plant", "controller"]  # fmt: skip
 
 
-def test_scale_factors_become_linear_transformations(tmp_path):
-    """libcosim applies them as our master applies the mapping: the runs agree."""
-    scaled = [{"name": "u[1]", "scale": 2.0}, {"name": "u[2]", "scale": 2.0}]
-    path = scenario(tmp_path, True, 0.5, inputs=scaled)
+def test_libcosim_applies_the_bindings_over_the_controller_fmus_defaults(tmp_path):
+    """Scales != 1 and gamma 0.7 in controller.ssv, an FMU whose defaults are 1 and 0.5.
+
+    The connections carry no transformation (the scales are the FMU's parameters), so the
+    agreement shows libcosim applying the parameter set, as OMSimulator or FMPy must too.
+    """
+    path = loop_scenario(tmp_path, "scaled-loop")
     ssp = tmp_path / "scaled.ssp"
     assert main(["export-ssp", str(path), "-o", str(ssp)]) == 0
     with zipfile.ZipFile(ssp) as archive:
-        archive.extract("SystemStructure.ssd", tmp_path)
-    ssd = SSD(tmp_path / "SystemStructure.ssd")
-    ssd.__check_compliance__()
-    assert (tmp_path / "SystemStructure.ssd").read_text().count(
-        '<ssc:LinearTransformation factor="2.0" offset="0.0"/>') == 2  # fmt: skip
-    q_ours, _ = ours(tmp_path, path)
-    q_lc = libcosim_q(ssp, len(q_ours), H_NS)
+        text = archive.read("SystemStructure.ssd").decode()
+        ssv = archive.read("resources/controller.ssv").decode()
+    assert "LinearTransformation" not in text
+    assert '<ssv:Parameter name="q_scale[1]">\n      <ssv:Real value="2.0"/>' in ssv
+    assert '<ssv:Parameter name="gamma">\n      <ssv:Real value="0.7"/>' in ssv
+    q_ours = simulated_plant_q(tmp_path, path)
+    q_lc = libcosim_q(with_default_controller(ssp, tmp_path), len(q_ours), round(PERIOD * 1e9))
     assert np.max(np.abs(q_lc - q_ours[1:])) <= 1e-9
+    unscaled = simulated_plant_q(tmp_path, loop_scenario(tmp_path, "unscaled", scaled=False))
+    assert np.max(np.abs(q_lc - unscaled[1:])) > 1e-3  # the FMU's defaults: another loop
 
 
 def test_libcosim_runs_the_ssp_to_our_delayed_sampled_run(exported):
