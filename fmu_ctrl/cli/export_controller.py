@@ -17,7 +17,7 @@ def add_parser(commands: Commands) -> None:
     export.add_argument("scenario", type=Path, help="scenario JSON file")
     export.add_argument("-o", "--output", type=Path, required=True, help="FMU file to write")
     export.add_argument("--fmi-version", type=int, choices=(2, 3), default=2,
-                        help="FMI version of the FMU (co-simulation either way; default 2)")  # fmt: skip
+                        help="FMI version (co-simulation either way; default 2)")  # fmt: skip
     export.set_defaults(handler=run)
 
 
