@@ -2,7 +2,10 @@
 sample, driven by fmpy (FMU3Slave, FMU2Slave) with the same inputs and parameters, for both
 controllers, with and without the deployment layer; fmpy validate finds nothing in either."""
 
+import ctypes
 import json
+import subprocess
+import xml.etree.ElementTree as ET
 import zipfile
 from pathlib import Path
 
@@ -14,6 +17,7 @@ from fmpy.fmi3 import FMU3Model, FMU3Slave
 from fmpy.validation import validate_fmu
 from helpers import ROOT
 
+from fmu_ctrl.builtin.build import c_compiler, fmi_headers
 from fmu_ctrl.cli.main import main
 
 H = 1e-3
@@ -142,6 +146,26 @@ def test_fmi3_export_equals_the_fmi2_export_sample_by_sample(exported, tmp_path)
     outputs = [v.name for v in md.modelVariables if v.causality == "output"]
     u = rows2[:, [outputs.index(f"u_plant[{i}]") for i in (1, 2)]]
     assert np.max(np.abs(u)) > 1e-3
+
+
+def test_the_fmi3_sources_build_alone_from_their_build_description(exported, tmp_path):
+    """sources/buildDescription.xml names every C file and the define: compiled from it
+    alone, the library exports fmi3GetVersion and holds the instantiation token."""
+    _, _, _, fmi3 = exported
+    with zipfile.ZipFile(fmi3) as archive:
+        archive.extractall(tmp_path, [n for n in archive.namelist() if n.startswith("sources/")])
+    sources = tmp_path / "sources"
+    build = ET.parse(sources / "buildDescription.xml").getroot()
+    files = [str(sources / f.get("name")) for f in build.iter("SourceFile")]
+    defines = [f"-D{d.get('name')}" for d in build.iter("PreprocessorDefinition")]
+    library = tmp_path / "rebuilt.so"
+    command = [*c_compiler(), "-std=c99", "-shared", "-fPIC", *defines, "-I", str(fmi_headers()),
+               "-I", str(sources), *files, "-o", str(library), "-lm"]  # fmt: skip
+    subprocess.run(command, check=True, capture_output=True)
+    rebuilt = ctypes.CDLL(str(library))
+    rebuilt.fmi3GetVersion.restype = ctypes.c_char_p
+    assert rebuilt.fmi3GetVersion() == b"3.0"
+    assert read_model_description(str(fmi3)).guid.encode() in library.read_bytes()
 
 
 def test_fmi3_controller_refuses_model_exchange_and_bad_parameters(exported, tmp_path):
