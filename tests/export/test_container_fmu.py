@@ -96,3 +96,26 @@ def test_a_plant_without_velocities_is_refused_in_one_line(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "plant.velocities" in err[0] and str(path) in err[0]
     assert not (tmp_path / "x.fmu").exists()
+
+
+def test_the_sign_switching_pid_with_its_layer_runs_in_the_container(tmp_path):
+    """unknown_direction_deployed.json (SignSwitchingPID.fmu, the layer on) at 1 kHz for 1 s."""
+    doc = json.loads((ROOT / "scenarios" / "unknown_direction_deployed.json").read_text())
+    doc["plant"]["interface"] = "co_simulation"
+    doc["controller"]["deployment"].pop("gain_guard_margin", None)
+    doc["controller"]["deployment"]["gain_bound"] = 2.0
+    doc["simulation"] = {"mode": "sampled", "period": 1e-3, "stop_time": 1.0,
+                         "output_interval": 1e-2, "one_sample_delay": True}  # fmt: skip
+    doc["output"] = {"figures": False}
+    scenario = tmp_path / "switching.json"
+    scenario.write_text(json.dumps(doc))
+    fmu = tmp_path / "Loop.fmu"
+    assert main(["export-container", str(scenario), "-o", str(fmu)]) == 0
+    assert validate_fmu(str(fmu)) == []
+    with zipfile.ZipFile(fmu) as archive:
+        assert "resources/controller/binaries/linux64/SignSwitchingPID.so" in archive.namelist()
+    result = simulate_fmu(str(fmu), stop_time=1.0, step_size=1e-3, output_interval=1e-2,
+                          output=OUTPUTS)  # fmt: skip
+    q_container = np.column_stack([result[name] for name in OUTPUTS])
+    q_ours = simulated_plant_q(tmp_path, scenario)
+    assert np.max(np.abs(q_container - q_ours)) <= 1e-9
