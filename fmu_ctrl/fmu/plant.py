@@ -148,6 +148,8 @@ class PlantFMU:
     """
 
     interface: str = ""
+    #: Added to the scaled command at every input write (a disturbance: fmu_ctrl.sim.disturbance).
+    input_offset: list[float] | None = None
 
     def __init__(
         self, fmu: ResolvedFmu, config: PlantConfig, joints: int, load: bool = True
@@ -450,8 +452,12 @@ class PlantFMU:
         return self.read_outputs()[self._torques] if self.has_torques else None
 
     def _put_inputs(self, u: Sequence[float]) -> None:
-        """Write the scaled command into the input buffer."""
-        self._u[:] = [a * b for a, b in zip(u, self._u_scale, strict=True)] if self._scale_u else u
+        """Write the scaled command, plus the input offset if one is set, into the input buffer."""
+        scaled = [a * b for a, b in zip(u, self._u_scale, strict=True)] if self._scale_u else u
+        offset = self.input_offset  # after the scale: in the FMU input's unit
+        if offset is not None:
+            scaled = [a + b for a, b in zip(scaled, offset, strict=True)]
+        self._u[:] = scaled
 
     def _measured(self) -> list[float]:
         """Return the output buffer, scaled."""

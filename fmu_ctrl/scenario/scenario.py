@@ -27,10 +27,11 @@ import jsonschema
 import numpy as np
 
 from fmu_ctrl.controllers.deployment import Deployment
+from fmu_ctrl.controllers.disturbance import TableDisturbance
 from fmu_ctrl.controllers.noise import MeasurementNoise
 from fmu_ctrl.controllers.nussbaum import NUSSBAUM_FUNCTIONS
 from fmu_ctrl.controllers.nussbaum_pid import NussbaumPIDGains
-from fmu_ctrl.controllers.reference import SinusoidReference
+from fmu_ctrl.controllers.reference import Reference, SinusoidReference
 from fmu_ctrl.exceptions import ScenarioError
 from fmu_ctrl.fmu.archive import ArchiveLimits
 from fmu_ctrl.scenario.baseline_config import (
@@ -41,6 +42,13 @@ from fmu_ctrl.scenario.baseline_config import (
     controller_type,
 )
 from fmu_ctrl.scenario.deployment_config import deployment_from_document, deployment_problem
+from fmu_ctrl.scenario.inputs_config import (
+    checked_table_inputs,
+    disturbance_table,
+    is_table,
+    reference_table,
+    with_joints,
+)
 from fmu_ctrl.scenario.strict_json import json_path, read_scenario_document
 from fmu_ctrl.scenario.switching_config import (
     SwitchingConfig,
@@ -230,11 +238,12 @@ class Scenario:
     source: str
     content_hash: str
     plant: PlantConfig
-    reference: SinusoidReference
+    reference: Reference
     controller: ControllerConfig
     simulation: SimulationConfig
     output: OutputConfig
     inertia_range: tuple[float, float] | None = None  # design.inertia_range, for check-gains
+    disturbance: TableDisturbance | None = None  # disturbance: tau_d at the plant input
 
     @property
     def joints(self) -> int:
@@ -372,7 +381,8 @@ def validate_document(document: dict[str, Any], source: str, path: Path | None =
     errors = sorted(validator.iter_errors(document), key=schema_error_sort_key)
     if errors:
         raise schema_error_to_scenario_error(errors[0], source)
-    check_cross_fields(document, source, Path(source) if path is None else path)
+    path = Path(source) if path is None else path
+    check_cross_fields(checked_table_inputs(document, source, path), source, path)
 
 
 def schema_error_sort_key(error: jsonschema.ValidationError) -> tuple[str, str]:
@@ -558,7 +568,9 @@ def scenario_from_document(document: dict[str, Any], path: Path, source: str) ->
     name = document.get("name", path.stem)
     output = document.get("output", {})
     simulation = simulation_from_document(document["simulation"])
-    plant = plant_from_document(document["plant"], len(document["reference"]["joints"]), path)
+    reference = scenario_reference(document, source, path)
+    counted = with_joints(document, reference.joints)  # n from a table's columns too
+    plant = plant_from_document(document["plant"], reference.joints, path)
     limits = archive_limits(simulation.limits)
     recorded = tuple(output.get("plant_variables", ()))
     return Scenario(
@@ -566,8 +578,8 @@ def scenario_from_document(document: dict[str, Any], path: Path, source: str) ->
         source=source,
         content_hash=content_hash(document),
         plant=replace(plant, archive_limits=limits, recorded=recorded),
-        reference=reference_from_document(document["reference"]),
-        controller=dead_zone_in_layer(controller_from_document(document)),
+        reference=reference,
+        controller=dead_zone_in_layer(controller_from_document(counted)),
         simulation=simulation,
         output=OutputConfig(
             directory=Path(output.get("directory", f"results/{name}")),
@@ -579,6 +591,7 @@ def scenario_from_document(document: dict[str, Any], path: Path, source: str) ->
             **figure_options(output),
         ),
         inertia_range=design_inertia_range(document),
+        disturbance=disturbance_table(document, source, path, reference.joints),
     )
 
 
@@ -663,6 +676,13 @@ def plant_from_document(plant: dict[str, Any], joints: int, path: Path) -> Plant
         compile_sources=bool(plant.get("compile_sources", False)),
         start_positions=signals_from_document(plant.get("start_positions", [])),
     )
+
+
+def scenario_reference(document: dict[str, Any], source: str, path: Path) -> Reference:
+    """Build the reference: a table's (:mod:`.inputs_config`) or the sinusoid's."""
+    if is_table(document["reference"]):
+        return reference_table(document, source, path)
+    return reference_from_document(document["reference"])
 
 
 def reference_from_document(reference: dict[str, Any]) -> SinusoidReference:

@@ -22,6 +22,7 @@ from fmu_ctrl.fmu.units import FirstStepCheck, warn_about_start
 from fmu_ctrl.scenario.scenario import Scenario, load_scenario, scenario_from_dict
 from fmu_ctrl.sim.continuous import run_continuous
 from fmu_ctrl.sim.continuous_compiled import closed_loop
+from fmu_ctrl.sim.disturbance import with_disturbance
 from fmu_ctrl.sim.recording import (
     ColumnLayout,
     Recorder,
@@ -103,7 +104,8 @@ def simulate(
     scenario = as_scenario(scenario, overrides)
     controller = build_controller(scenario)
     mode = scenario.simulation.mode
-    with open_plant(scenario.plant, scenario.joints, mode, fmu) as plant:
+    with open_plant(scenario.plant, scenario.joints, mode, fmu) as opened:
+        plant = with_disturbance(opened, scenario.disturbance)  # tau_d after the input scale
         check_recorded_columns(scenario, plant.has_torques)
         layout = ColumnLayout(scenario.joints, plant.has_torques, extra_columns(scenario))
         # Before the first step: a unit error in the mapping shows in q(0) (fmu_ctrl.fmu.units).
