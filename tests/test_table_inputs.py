@@ -279,3 +279,71 @@ def test_the_user_example_runs(tmp_path):
     assert done.returncode == 0, done.stderr
     summary = json.loads((out / "summary.json").read_text())
     assert summary["simulation"]["controller_implementation"] == "python"
+
+
+def test_the_controller_fmu_takes_a_table_reference_through_its_external_inputs(tmp_path):
+    """export-controller of a table scenario: external_reference on, the cosines 0; fed the
+    spline's q_d, qd_d at each sample, the FMU's u is the Python controller's to 1e-12."""
+    from fmpy import read_model_description, simulate_fmu
+
+    from fmu_ctrl.export.controller_fmu import export_controller
+    from fmu_ctrl.fmu.plant import open_plant
+    from fmu_ctrl.sim.master import build_controller
+
+    h, steps = 2e-4, 300
+    doc = document(TABLE_SCENARIO)
+    doc["reference"]["file"] = str(DATA / "paper_cosines.csv")
+    doc["plant"]["interface"] = "co_simulation"
+    doc["simulation"] = {"mode": "sampled", "period": h, "stop_time": steps * h,
+                         "output_interval": h}  # fmt: skip
+    scenario = scenario_from_dict(doc)
+    fmu = export_controller(scenario, tmp_path / "NussbaumPID.fmu")
+    starts = {v.name: v.start for v in read_model_description(str(fmu)).modelVariables}
+    assert starts["external_reference"] == "true" and float(starts["amplitude[1]"]) == 0.0
+    controller, n = build_controller(scenario), scenario.joints
+    xi = controller.initial_state().tolist()
+    columns = [("time", float)] + [(f"{s}[{i}]", float) for s in
+                                   ("q", "qd", "q_d_external", "qd_d_external")
+                                   for i in range(1, n + 1)]  # fmt: skip
+    signals, commands = np.zeros(steps, dtype=columns), []
+    with open_plant(scenario.plant, n, "sampled") as plant:
+        for k in range(steps):
+            t = k * h
+            measured = plant.read_outputs()
+            q_ref, qd_ref = scenario.reference.evaluate_floats(t)
+            values = measured[:n] + measured[n : 2 * n] + q_ref + qd_ref
+            signals[k] = (t, *values)
+            u, dxi = controller.evaluate(xi, measured[:n], measured[n : 2 * n], q_ref, qd_ref)
+            commands.append(u)
+            xi = [a + h * b for a, b in zip(xi, dxi, strict=True)]
+            plant.set_inputs(u)
+            plant.do_step(t, h)
+    result = simulate_fmu(str(fmu), start_time=0.0, stop_time=steps * h, output_interval=h,
+                          input=signals, output=[f"u[{i}]" for i in range(1, n + 1)])  # fmt: skip
+    u = np.column_stack([result[f"u[{i}]"] for i in range(1, n + 1)])
+    np.testing.assert_allclose(u[1:], np.array(commands), rtol=0, atol=1e-12)
+    assert np.max(np.abs(commands)) > 1e-3
+
+
+def test_export_ssp_refuses_a_table_input():
+    """The SSP would leave q_d_external at 0: one line instead of a wrong loop."""
+    from fmu_ctrl.export.ssp import export_ssp
+
+    with pytest.raises(InputError, match="reference.file: export-ssp has no source"):
+        export_ssp(load_scenario(SCENARIOS / "table_reference.json"), Path("unused.ssp"))
+
+
+def test_a_sweep_resolves_the_table_beside_its_base_scenario(tmp_path):
+    """The base's relative table file is found from the sweep's runs (which have no folder)."""
+    sweep = {
+        "name": "table_sweep",
+        "base": str(TABLE_SCENARIO),
+        "set": {"simulation": {"stop_time": 0.2, "rtol": 1e-6, "atol": 1e-8}},
+        "axes": [{"path": "controller.gamma", "values": [0.5, 1.0]}],
+    }
+    path = tmp_path / "sweep.json"
+    path.write_text(json.dumps(sweep))
+    done = run_cli("sweep", path, "--out", tmp_path / "out", "--workers", 1, "--quiet")
+    assert done.returncode == 0, done.stderr
+    rows = (tmp_path / "out" / "runs.csv").read_text().splitlines()
+    assert len(rows) == 3 and all(",ok," in row for row in rows[1:])

@@ -39,6 +39,7 @@ from fmu_ctrl.compiled.deployment import deployment_parameters
 from fmu_ctrl.compiled.mirrors import ANTI_WINDUP_NUMBERS, DISCRETIZATION_NUMBERS, NUSSBAUM_NUMBERS
 from fmu_ctrl.controllers.deployment import Deployment
 from fmu_ctrl.controllers.rbf import RBFNetwork
+from fmu_ctrl.controllers.reference import TableReference
 from fmu_ctrl.exceptions import BuildError
 from fmu_ctrl.files import replace_file
 from fmu_ctrl.scenario.scenario import Scenario
@@ -208,19 +209,24 @@ def reference_parameter_groups(scenario: Scenario) -> list[tuple[str, list[Varia
     """Return the parameters of the built-in reference cosines and the sample period."""
     n = scenario.joints
     ref = scenario.reference
+    # A table reference is not built in: its q_d, qd_d enter through the *_external inputs.
+    external = isinstance(ref, TableReference)
+    cosines = [[0.0] * n] * 4 if external else [
+        v.tolist() for v in (ref.amplitude, ref.angular_frequency, ref.phase, ref.offset)
+    ]  # fmt: skip
     return [
         ("VR_AMPLITUDE", joint_variables(n, "amplitude", "parameter", "reference amplitude",
-                                         ref.amplitude.tolist(), "Angle")),
+                                         cosines[0], "Angle")),
         ("VR_OMEGA", joint_variables(n, "omega", "parameter", "reference angular frequency",
-                                     ref.angular_frequency.tolist(), "AngularVelocity")),
+                                     cosines[1], "AngularVelocity")),
         ("VR_PHASE", joint_variables(n, "phase", "parameter", "reference phase",
-                                     ref.phase.tolist(), "Angle")),
+                                     cosines[2], "Angle")),
         ("VR_OFFSET", joint_variables(n, "offset", "parameter", "reference offset",
-                                      ref.offset.tolist(), "Angle")),
+                                      cosines[3], "Angle")),
         ("VR_PERIOD", parameter("period", scenario_period(scenario),
                                 "sample period h = the communication step size",
                                 declared="Time")),
-        ("VR_EXTERNAL_REFERENCE", parameter("external_reference", 0.0,
+        ("VR_EXTERNAL_REFERENCE", parameter("external_reference", float(external),
                                             "take q_d, qd_d from the *_external inputs instead "
                                             "of the built-in cosines", "Boolean")),
     ]  # fmt: skip

@@ -34,6 +34,7 @@ from pyssp_standard.common_content_ssc import TypeReal
 from pyssp_standard.ssd import Component, Connector, DefaultExperiment, ParameterBinding, System
 
 from fmu_ctrl.builtin.build import builtin_plant_fmu, write_zip
+from fmu_ctrl.controllers.reference import TableReference
 from fmu_ctrl.exceptions import InputError
 from fmu_ctrl.export.controller_fmu import export_controller, scenario_period
 from fmu_ctrl.export.controller_fmu import variables as controller_variables
@@ -75,9 +76,16 @@ def signals(scenario: Scenario) -> list[tuple[str, str, str, str, float]]:
     Raises
     ------
     InputError
-        If the plant measures no velocities (the controller FMU takes q and qd).
+        If the plant measures no velocities (the controller FMU takes q and qd), or
+        the scenario has a table input (the SSP would hold no source for it).
     """
     plant = scenario.plant
+    table = "reference.file" if scenario.disturbance is None else "disturbance.file"
+    if scenario.disturbance is not None or isinstance(scenario.reference, TableReference):
+        raise InputError(  # the loop would run with q_d_external (or tau_d) left at 0
+            f"{scenario.source}: {table}: export-ssp has no source for a table input; "
+            "export-controller alone takes q_d through its q_d_external inputs"
+        )
     if not plant.velocities:
         raise InputError(
             f"{scenario.source}: plant.velocities: export-ssp needs measured velocities "

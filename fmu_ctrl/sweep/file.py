@@ -25,6 +25,7 @@ import numpy as np
 from scipy.stats import ortho_group, qmc
 
 from fmu_ctrl.exceptions import ScenarioError
+from fmu_ctrl.scenario.inputs_config import absolute_table_files, is_table
 from fmu_ctrl.scenario.overrides import apply_overrides, get_path, set_path
 from fmu_ctrl.scenario.scenario import (
     BUILTIN_PLANT,
@@ -216,6 +217,7 @@ def base_document(base: str | dict[str, Any], sweep_path: Path) -> dict[str, Any
         fmu = plant["fmu"]
         if fmu != BUILTIN_PLANT and not fmu.startswith(f"{BUILTIN_PLANT}:"):
             plant["fmu"] = str(resolve_relative(base_path, fmu))
+    absolute_table_files(document, base_path)  # reference.file, disturbance.file
     return document
 
 
@@ -547,4 +549,9 @@ def run_id(document: dict[str, Any]) -> str:
     fmu = plant.get("fmu") if isinstance(plant, dict) else None
     if isinstance(fmu, str) and fmu != BUILTIN_PLANT and not fmu.startswith(f"{BUILTIN_PLANT}:"):
         document = {**document, "plant": {**plant, "fmu": f"sha256:{file_digest(Path(fmu))}"}}
+    for key in ("reference", "disturbance"):  # a table file, too, is named by its content
+        block = document.get(key)
+        if is_table(block) and Path(str(block.get("file"))).is_file():
+            digest = file_digest(Path(block["file"]))
+            document = {**document, key: {**block, "file": f"sha256:{digest}"}}
     return content_hash(document)[:RUN_ID_LENGTH]
