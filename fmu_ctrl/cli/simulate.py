@@ -19,6 +19,7 @@ from fmu_ctrl.cli.arguments import (
     positive_float,
     read_cli_document,
 )
+from fmu_ctrl.cli.fmi_logging import add_fmi_logging_flags, fmi_logging_to
 from fmu_ctrl.cli.run_report import print_run_summary, progress_bar
 from fmu_ctrl.exceptions import InputError
 from fmu_ctrl.outputs.echo import quote_text
@@ -56,6 +57,7 @@ def add_parser(commands: Commands) -> None:
         "(default 60; implies --isolate)",
     )  # fmt: skip
     add_compile_sources_flag(simulate)
+    add_fmi_logging_flags(simulate)
     add_limit_flags(simulate)
     simulate.set_defaults(handler=run)
 
@@ -80,7 +82,8 @@ def run(args: argparse.Namespace) -> int:
         with figure_worker_started(may_ask_for_figures(document)) as worker:
             scenario = load_checked_scenario(args.scenario, args, document)
             figures = rehearsing(worker, scenario)
-            status = run_and_write(args, scenario, signals, figures)
+            with fmi_logging_to(args):  # --fmi-logging, --debug-logging: files written after
+                status = run_and_write(args, scenario, signals, figures)
     return EXIT_INTERRUPTED if signals.interrupted else status
 
 

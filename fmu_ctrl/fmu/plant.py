@@ -47,6 +47,7 @@ from fmpy.fmi3 import FMU3Model, FMU3Slave, fmi3Boolean, fmi3Float64
 
 from fmu_ctrl.exceptions import FmuError, SimulationError
 from fmu_ctrl.fmu.archive import binary_platform
+from fmu_ctrl.fmu.fmi_logging import call_logger, debug_line, fmi_settings
 from fmu_ctrl.fmu.preflight import (
     ResolvedFmu,
     chosen_interface,
@@ -92,10 +93,19 @@ def keep_log_message(sink: list[str], category: bytes | None, message: bytes | N
     text = message.decode("utf-8", "replace") if message else ""
     # An FMU's message may carry newlines or terminal escapes: kept escaped, on one line.
     sink.append(quote_text(f"[{category.decode('utf-8', 'replace') if category else ''}] {text}"))
+    debug_line(sink[-1])  # --debug-logging: the line goes out as it is kept
     del sink[:-LOG_LINES_KEPT]
 
 
 SHARED_LOGGER = fmi2CallbackLoggerTYPE(route_log_message)
+
+
+def value_count(n: int) -> Any:
+    """Return a hot-path value count: a c_size_t, made once; an int when fmpy traces the calls.
+
+    fmpy's call logger slices the buffers by the count, which must then be an int.
+    """
+    return n if fmi_settings().calls else c_size_t(n)
 
 
 class FmiFailure:
@@ -150,6 +160,11 @@ class PlantFMU:
     interface: str = ""
     #: Added to the scaled command at every input write (a disturbance: fmu_ctrl.sim.disturbance).
     input_offset: list[float] | None = None
+
+    @property
+    def call_logging(self) -> bool:
+        """Whether fmpy traces this plant's calls (--fmi-logging): the raw calls would not be."""
+        return self._fmu is not None and self._fmu.fmiCallLogger is not None
 
     def __init__(
         self, fmu: ResolvedFmu, config: PlantConfig, joints: int, load: bool = True
@@ -235,7 +250,7 @@ class PlantFMU:
         # ctypes arrays, passed to fmpy as they are: a slice of one is a list of floats.
         self._u = (c_double * n)()
         self._y = (c_double * len(measured))()
-        self._n_u, self._n_y = c_size_t(n), c_size_t(len(measured))
+        self._n_u, self._n_y = value_count(n), value_count(len(measured))
         self._map_recorded(config.recorded)
 
     def _map_recorded(self, names: tuple[str, ...]) -> None:
@@ -245,7 +260,7 @@ class PlantFMU:
         self.recorded_names = names
         self._vr_rec = self._value_references(signals, RECORDED_CAUSALITIES, fields)
         self._rec = (c_double * len(names))()
-        self._n_rec = c_size_t(len(names))
+        self._n_rec = value_count(len(names))
 
     def _typed_parameters(self, config: PlantConfig) -> dict[str, tuple[list[int], list]]:
         """Return the parameter start values grouped by the fmpy setter their type needs.
@@ -324,6 +339,7 @@ class PlantFMU:
                 unzipDirectory=self._unzipdir,
                 modelIdentifier=self.model_identifier,
                 instanceName="plant",
+                fmiCallLogger=call_logger(),  # --fmi-logging; None: no trace
             )
         except Exception as exc:  # noqa: BLE001 - fmpy wraps the loader's OSError in Exception
             reason = loader_reason(exc, str(Path(self._unzipdir, library)))
@@ -332,14 +348,20 @@ class PlantFMU:
             os.chdir(cwd)
         self._fmu = fmu
         self._bind(fmu)
+        debug = fmi_settings().debug
         if self.fmi3:
             which = "ModelExchange" if self.interface == MODEL_EXCHANGE else "CoSimulation"
             log = self._make_log_message()
-            self._call(f"fmi3Instantiate{which}", lambda: fmu.instantiate(logMessage=log))
+            self._call(f"fmi3Instantiate{which}",
+                       lambda: fmu.instantiate(loggingOn=debug, logMessage=log))  # fmt: skip
         else:
             self._callbacks = self._make_callbacks()
-            self._call("fmi2Instantiate", lambda: fmu.instantiate(callbacks=self._callbacks))
+            callbacks = self._callbacks
+            self._call("fmi2Instantiate",
+                       lambda: fmu.instantiate(callbacks=callbacks, loggingOn=debug))  # fmt: skip
         self._c = fmu.component
+        if debug:  # no category named: all the FMU declares (FMI 2.0 and 3.0 alike)
+            self._call(f"{self._fmi}SetDebugLogging", lambda: fmu.setDebugLogging(True, []))
         for setter, (refs, values) in self._parameters.items():
             if refs:
                 self._call(setter, lambda s=setter, r=refs, v=values: getattr(fmu, s)(r, v))
@@ -531,7 +553,7 @@ class ModelExchangePlant(PlantFMU):
         self._x = np.zeros(self.state_count)  # numpy: the solvers hand states over as arrays
         self._p_x = self._x.ctypes.data_as(POINTER(c_double))
         self._dx = (c_double * self.state_count)()
-        self._n_x = c_size_t(self.state_count)
+        self._n_x = value_count(self.state_count)
 
     def _settle_initial_event(self) -> None:
         """Run the initial event iteration; refuse time events this master cannot honour."""

@@ -193,9 +193,10 @@ def unit_scales(plant: PlantFMU) -> bool:
 def raw_calls_apply(plant: PlantFMU) -> bool:
     """Return whether the raw fmi2 calls can serve this plant: FMI 2.0, unscaled mapping.
 
-    An FMI 3.0 plant goes through the plant's methods (its calls take other arguments).
+    An FMI 3.0 plant goes through the plant's methods (its calls take other arguments),
+    and so does a plant whose calls fmpy traces (``--fmi-logging``: raw calls pass it by).
     """
-    return not plant.fmi3 and unit_scales(plant)
+    return not plant.fmi3 and unit_scales(plant) and not plant.call_logging
 
 
 def step_failure(plant: CoSimulationPlant, function: str, status: int, t: float) -> SimulationError:

@@ -67,6 +67,7 @@ from types import MappingProxyType
 from typing import Any
 
 from fmu_ctrl.exceptions import FmuCtrlError, FmuCtrlWarning, FmuError, InputError, SimulationError
+from fmu_ctrl.fmu.fmi_logging import FmiLogging, configure, emit, fmi_settings
 from fmu_ctrl.fmu.preflight import ResolvedFmu, resolve_fmu
 from fmu_ctrl.isolation import protocol
 from fmu_ctrl.isolation.protocol import Message, ProtocolError
@@ -224,7 +225,16 @@ class IsolatedChild:
         self.calls = context.RawValue("Q", 0)  # FMU calls made by the child: the progress
         self.child = context.Process(
             target=child_main,
-            args=(self.scenario, self.fmu, sender, go, self.workdir, self.calls, os.getpid()),
+            args=(
+                self.scenario,
+                self.fmu,
+                sender,
+                go,
+                self.workdir,
+                self.calls,
+                os.getpid(),
+                fmi_settings(),
+            ),  # fmt: skip
             name="fmu-ctrl-fmu",
             daemon=True,
         )
@@ -302,6 +312,7 @@ def child_main(
     workdir: str,
     calls: Any,
     parent: int,
+    logging: FmiLogging | None = None,
 ) -> None:
     """Body of the child process: wait for the go, simulate, stream rows and time to the parent.
 
@@ -320,6 +331,8 @@ def child_main(
         Shared counter of FMU calls (the watchdog's progress).
     parent : int
         Pid of the parent, to die with it.
+    logging : FmiLogging, optional
+        The parent's FMI logging: its lines are sent to the parent, which writes them.
     """
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # interrupts are the parent's to handle
     signal.signal(signal.SIGTERM, signal.SIG_DFL)  # a forked child inherits the parent's handler
@@ -340,6 +353,8 @@ def child_main(
 
     report_time = time_reporter(sender)
     forward_warnings(sender)
+    if logging is not None:  # the lines travel as messages, in order with the rows
+        configure(logging, lambda k, line: sender.send_bytes(protocol.encode_log(k, line)))
     try:
         with heartbeat(scenario.simulation.limits.max_wall_time, calls):
             result = simulate(
@@ -574,6 +589,8 @@ def take(message: Message, stream: _Stream, progress: Progress | None) -> bool:
             progress(stream.time)
     elif kind == "warning":
         warnings.warn(message.value, FmuCtrlWarning, stacklevel=2)
+    elif kind == "log":
+        emit(*message.value)
     elif kind == "result":
         fields = dict(message.value)
         names = fields.pop("columns")

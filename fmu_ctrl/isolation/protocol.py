@@ -11,6 +11,7 @@ and a body the parent checks before it keeps anything.
 | ``r`` row | the row's values, little-endian float64 |
 | ``t`` time | one little-endian float64, finite |
 | ``w`` warning | UTF-8 text |
+| ``l`` log line | ``c`` (an FMI call) or ``d`` (an FMU message), then UTF-8 text |
 | ``e`` error | JSON ``{"input": bool, "text": str}`` |
 | ``x`` result | JSON: the result's fields but its rows, and its ``columns`` |
 
@@ -44,6 +45,9 @@ MAX_TEXT = 64 * 1024
 COLUMN_NAME = re.compile(r"\A[^\x00-\x1f\x7f]{1,256}\Z")
 
 STARTED, ROW, TIME, WARNING, ERROR, RESULT = b"s", b"r", b"t", b"w", b"e", b"x"
+LOG = b"l"
+#: The kinds of log line (fmu_ctrl.fmu.fmi_logging's CALLS, DEBUG) by their byte.
+LOG_KINDS = {b"c": "calls", b"d": "debug"}
 
 
 class ProtocolError(Exception):
@@ -71,6 +75,11 @@ def encode_time(t: float) -> bytes:
 def encode_warning(text: str) -> bytes:
     """Return one of fmu-ctrl's warnings as a message."""
     return WARNING + text.encode("utf-8", "backslashreplace")
+
+
+def encode_log(kind: str, text: str) -> bytes:
+    """Return one line of FMI logging (`kind`: ``"calls"`` or ``"debug"``) as a message."""
+    return LOG + kind[:1].encode() + text.encode("utf-8", "backslashreplace")
 
 
 def encode_error(is_input: bool, text: str) -> bytes:
@@ -131,6 +140,9 @@ def decode(payload: bytes, row_width: int | None) -> Message:
         return Message("time", t)
     if kind == WARNING:
         return Message("warning", _text(body.decode("utf-8", "backslashreplace"), "a warning"))
+    if kind == LOG and body[:1] in LOG_KINDS:
+        line = body[1:].decode("utf-8", "backslashreplace")
+        return Message("log", (LOG_KINDS[body[:1]], _text(line, "a log line")))
     if kind == ERROR:
         data = _json(body, "an error")
         if not (isinstance(data, dict) and set(data) == {"input", "text"}):
