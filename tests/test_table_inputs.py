@@ -99,8 +99,7 @@ def max_position_gap(a, b) -> float:
 def test_table_reproduces_the_sinusoid_run_continuous():
     """Continuous mode, 4 s, rtol 1e-10: the table run is the cosine run within 1e-6 rad."""
     sinusoid = simulate(scenario_from_dict(paper_sinusoid(controller_implementation="python")))
-    table = simulate(load_scenario(TABLE_SCENARIO))
-    assert table.controller_implementation == "python"
+    table = simulate(load_scenario(TABLE_SCENARIO))  # auto: the C law when it builds
     assert max_position_gap(sinusoid, table) < 1e-6
 
 
@@ -111,7 +110,6 @@ def test_table_reproduces_the_sinusoid_run_sampled():
     doc["output"] = {"directory": "unused", "figures": False}
     sinusoid = simulate(scenario_from_dict(doc))
     table = simulate(scenario_from_dict(table_twin(doc)))
-    assert table.controller_implementation == "python"
     assert max_position_gap(sinusoid, table) < 1e-6
 
 
@@ -157,12 +155,36 @@ def test_disturbance_enters_after_the_input_scale(tmp_path, mode, interface):
     assert np.max(np.abs(undisturbed.data["q[1]"] - result.data["q[1]"])) > 1e-3
 
 
-def test_compiled_is_refused_for_table_inputs(tmp_path):
-    """controller_implementation "compiled" with a table reference: one line, an InputError."""
-    doc = table_twin(document(SCENARIOS / "deployed.json"))
-    doc["simulation"].update(stop_time=0.1, controller_implementation="compiled")
-    with pytest.raises(InputError, match="'compiled' has no table reference"):
-        simulate(scenario_from_dict(doc))
+@pytest.mark.parametrize("base", ["deployed.json", "unknown_direction_deployed.json", None])
+def test_the_c_controller_evaluates_the_table_as_python_does(base):
+    """The C spline (npid_table.c) against TableReference, through whole runs: sampled at
+    every sample (the Nussbaum PID's and the sign-switching PID's samplers, the layer on)
+    and continuous (the compiled law); q_d, qd_d, q and u equal to 1e-12."""
+    if base is None:
+        doc = document(TABLE_SCENARIO)
+        doc["reference"]["file"] = str(DATA / "paper_cosines.csv")
+        doc["simulation"]["stop_time"] = 2.0
+    else:
+        doc = table_twin(document(SCENARIOS / base))
+        doc["simulation"].update(stop_time=1.0, output_interval=doc["simulation"]["period"])
+        doc["output"] = {"directory": "unused", "figures": False}
+    runs = {}
+    for implementation in ("python", "compiled"):
+        doc["simulation"]["controller_implementation"] = implementation
+        runs[implementation] = simulate(scenario_from_dict(doc))
+    python, compiled = runs["python"], runs["compiled"]
+    assert compiled.controller_implementation == "compiled" and compiled.status == "ok"
+    for name in ("q_d[1]", "q_d[2]", "qd_d[1]", "qd_d[2]", "q[1]", "q[2]", "u[1]", "u[2]"):
+        np.testing.assert_allclose(compiled.data[name], python.data[name], rtol=0, atol=1e-12)
+    assert np.ptp(python.data["qd_d[1]"]) > 0.5  # the reference moved
+
+
+def test_compiled_is_refused_with_a_disturbance(tmp_path):
+    """controller_implementation "compiled" with a disturbance: one line, an InputError."""
+    doc = disturbed(tmp_path, "sampled")
+    doc["simulation"]["controller_implementation"] = "compiled"
+    with pytest.raises(InputError, match="'compiled' has no disturbance table"):
+        simulate(scenario_from_dict(doc, base_dir=tmp_path))
 
 
 COSINE_ROWS = [[0.01 * k, math.cos(0.01 * k), -math.cos(0.01 * k)] for k in range(401)]
@@ -278,7 +300,7 @@ def test_the_user_example_runs(tmp_path):
     )  # fmt: skip
     assert done.returncode == 0, done.stderr
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["simulation"]["controller_implementation"] == "python"
+    assert summary["status"] == "ok"
 
 
 def test_the_controller_fmu_takes_a_table_reference_through_its_external_inputs(tmp_path):

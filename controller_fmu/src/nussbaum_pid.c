@@ -5,6 +5,7 @@
  * so both implementations round alike.
  */
 #include <math.h>
+#include <stddef.h>
 
 #include "nussbaum_pid.h"
 
@@ -42,6 +43,10 @@ void npid_reference(const NpidParameters *p, double t, double *q_ref, double *qd
 {
     int i;
 
+    if (p->table != NULL) {
+        npid_table_reference(p->table, p->joints, t, q_ref, qd_ref);
+        return;
+    }
     for (i = 0; i < p->joints; i++) {
         double arg = p->omega[i] * t + p->phase[i];
         q_ref[i] = p->offset[i] + p->amplitude[i] * cos(arg);

@@ -12,6 +12,8 @@
 #ifndef NUSSBAUM_PID_H
 #define NUSSBAUM_PID_H
 
+#include "npid_table.h"
+
 /* Nussbaum functions, numbered as the controller FMU's "nussbaum" parameter. */
 enum { NPID_ZETA2_COS = 1, NPID_EXP_COS = 2, NPID_ZETA_COS_SQRT = 3 };
 
@@ -24,6 +26,7 @@ typedef struct {
     double width;           /* common RBF width */
     const double *amplitude, *omega, *phase, *offset; /* reference, n each */
     double zeta_dead_zone;  /* delta >= 0: zeta's drive max(0, |Psi|^2 - delta^2); 0 = none */
+    const NpidTable *table; /* a table reference (npid_table.h) instead of the cosines; or NULL */
 } NpidParameters;
 
 /* Layout of the terms array written by npid_evaluate (offsets in doubles). */
@@ -56,7 +59,7 @@ int npid_state_size(const NpidParameters *p);
 /* N(zeta) of the chosen function; NAN for an unknown number. */
 double npid_nussbaum(int which, double zeta);
 
-/* q_d(t) and dq_d/dt(t) of the per-joint cosine reference. */
+/* q_d(t) and dq_d/dt(t) of the per-joint cosine reference, or of the table's spline. */
 void npid_reference(const NpidParameters *p, double t, double *q_ref, double *qd_ref);
 
 /*

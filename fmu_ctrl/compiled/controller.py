@@ -21,6 +21,9 @@ import subprocess
 import tempfile
 from ctypes import POINTER, byref, c_double, c_int, c_long
 from pathlib import Path
+from typing import Any
+
+import numpy as np
 
 from fmu_ctrl.builtin.build import build_platform, c_compiler
 from fmu_ctrl.builtin.c_sources import controller_sources, read_sources
@@ -32,6 +35,7 @@ from fmu_ctrl.compiled.mirrors import (
     NpidDeploymentState,
     NpidParameters,
     NpidSampler,
+    NpidTable,
     check_mirrors,
 )
 from fmu_ctrl.controllers.deployment import (
@@ -42,11 +46,12 @@ from fmu_ctrl.controllers.deployment import (
 )
 from fmu_ctrl.controllers.nussbaum import NUSSBAUM_FUNCTIONS
 from fmu_ctrl.controllers.nussbaum_pid import NussbaumPID
-from fmu_ctrl.controllers.reference import SinusoidReference
+from fmu_ctrl.controllers.reference import Reference, TableReference
 from fmu_ctrl.exceptions import BuildError
 
 #: The equations (shared with the controller FMU) and the sampler glue.
-EQUATION_SOURCES = ("npid_deployment.c", "npid_deployment.h", "nussbaum_pid.c", "nussbaum_pid.h")
+EQUATION_SOURCES = ("npid_deployment.c", "npid_deployment.h", "nussbaum_pid.c", "nussbaum_pid.h",
+                    "npid_table.c", "npid_table.h")  # fmt: skip
 SAMPLER_SOURCES = ("npid_sampler.c", "npid_sampler.h")
 #: The continuous-time law of continuous mode (fmu_ctrl/sim/continuous_compiled.py).
 LAW_SOURCES = ("npid_law.c", "npid_law.h")
@@ -160,7 +165,7 @@ def doubles(values: list[float] | int) -> ctypes.Array:
 
 
 def npid_parameters(
-    controller: NussbaumPID, reference: SinusoidReference
+    controller: NussbaumPID, reference: Reference
 ) -> tuple[NpidParameters, dict[str, ctypes.Array]]:
     """Return the C parameters of a controller and its reference, and the arrays they point at.
 
@@ -168,20 +173,40 @@ def npid_parameters(
     """
     name = next(k for k, f in NUSSBAUM_FUNCTIONS.items() if f is controller.nussbaum)
     g = controller.gains
-    arrays = {
-        "centres": doubles(controller.rbf.centres.tolist()),
-        "amplitude": doubles(reference.amplitude.tolist()),
-        "omega": doubles(reference.angular_frequency.tolist()),
-        "phase": doubles(reference.phase.tolist()),
-        "offset": doubles(reference.offset.tolist()),
-    }
+    fields, arrays = reference_fields(reference)
+    arrays["centres"] = doubles(controller.rbf.centres.tolist())
     parameters = NpidParameters(
-        controller.joints, controller.rbf.nodes, NUSSBAUM_NUMBERS[name], g.gamma, g.k_delta,
-        g.alpha, g.adaptation_gain, g.sigma, arrays["centres"], controller.rbf.width,
-        arrays["amplitude"], arrays["omega"], arrays["phase"], arrays["offset"],
-        g.zeta_dead_zone,
+        joints=controller.joints, nodes=controller.rbf.nodes, nussbaum=NUSSBAUM_NUMBERS[name],
+        gamma=g.gamma, k_delta=g.k_delta, alpha=g.alpha, adaptation_gain=g.adaptation_gain,
+        sigma=g.sigma, centres=arrays["centres"], width=controller.rbf.width,
+        zeta_dead_zone=g.zeta_dead_zone, **fields,
     )  # fmt: skip
     return parameters, arrays
+
+
+def reference_fields(reference: Reference) -> tuple[dict[str, Any], dict[str, Any]]:
+    """Return the ``NpidParameters`` fields of a reference and the objects they point at.
+
+    A sinusoid: its four arrays.  A table (docs/theory.md §12): the cosines all 0
+    and ``table``, the spline's knots and coefficients (``npid_table.c``).  The
+    caller keeps the second dict alive as long as the fields are in use.
+    """
+    if not isinstance(reference, TableReference):
+        arrays: dict[str, Any] = {
+            "amplitude": doubles(reference.amplitude.tolist()),
+            "omega": doubles(reference.angular_frequency.tolist()),
+            "phase": doubles(reference.phase.tolist()),
+            "offset": doubles(reference.offset.tolist()),
+        }
+        return dict(arrays), arrays
+    knots, c = reference.coefficients()  # c: (4, pieces, n), highest power first
+    arrays = {key: doubles([0.0] * reference.joints)
+              for key in ("amplitude", "omega", "phase", "offset")}  # fmt: skip
+    arrays["knots"] = doubles(knots.tolist())
+    arrays["coefficients"] = doubles(np.ascontiguousarray(c.transpose(1, 2, 0)).ravel().tolist())
+    arrays["table"] = NpidTable(len(knots) - 1, arrays["knots"], arrays["coefficients"])
+    fields = {key: arrays[key] for key in ("amplitude", "omega", "phase", "offset")}
+    return {**fields, "table": ctypes.pointer(arrays["table"])}, arrays
 
 
 class CompiledController:
@@ -191,7 +216,7 @@ class CompiledController:
     ----------
     controller : NussbaumPID
         The Python controller whose gains, network and Nussbaum function to use.
-    reference : SinusoidReference
+    reference : Reference
         The reference generator.
     period : float
         Sample period h (s).
@@ -216,7 +241,7 @@ class CompiledController:
     def __init__(
         self,
         controller: NussbaumPID,
-        reference: SinusoidReference,
+        reference: Reference,
         period: float,
         max_abs_u: float,
         max_zeta: float,

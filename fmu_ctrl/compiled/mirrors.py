@@ -1,7 +1,7 @@
 """Every C struct Python shares with the compiled controller, mirrored in ctypes, and its check.
 
 The one place the C layouts are written down on the Python side: the structs of
-``controller_fmu/src`` (``nussbaum_pid.h``, ``npid_deployment.h``,
+``controller_fmu/src`` (``nussbaum_pid.h``, ``npid_table.h``, ``npid_deployment.h``,
 ``npid_sampler.h``, ``sign_switching.h``, ``ssw_sampler.h``, ``npid_law.h``,
 ``npid_loop.h``, ``kps_sampler.h``) and the numbers C and Python both use.  :func:`check_mirrors`
 has the C compiler compare every field's offset, every struct's size, the terms
@@ -38,6 +38,12 @@ C_CONSTANTS: dict[str, int] = {
 BEAT = ctypes.CFUNCTYPE(c_int, c_long)
 
 
+class NpidTable(Structure):
+    """Mirror of ``NpidTable`` in ``npid_table.h``: a table reference's spline."""
+
+    _fields_ = [("pieces", c_int), ("knots", Doubles), ("coefficients", Doubles)]
+
+
 class NpidParameters(Structure):
     """Mirror of ``NpidParameters`` in ``nussbaum_pid.h``."""
 
@@ -57,6 +63,7 @@ class NpidParameters(Structure):
         ("phase", Doubles),
         ("offset", Doubles),
         ("zeta_dead_zone", c_double),
+        ("table", POINTER(NpidTable)),
     ]
 
 
@@ -256,7 +263,7 @@ class KpsSampler(Structure):
 #: Every mirror with its C name, and the headers that declare them all.
 MIRRORS: tuple[Mirror, ...] = tuple(
     (mirror, mirror.__name__)
-    for mirror in (NpidParameters, NpidDeployment, NpidDeploymentState, NpidSampler,
+    for mirror in (NpidTable, NpidParameters, NpidDeployment, NpidDeploymentState, NpidSampler,
                    SswParameters, SswSampler, NpidLaw, NpidLoop, KpsSampler)
 )  # fmt: skip
 HEADERS = ("npid_sampler.h", "ssw_sampler.h", "npid_law.h", "npid_loop.h", "kps_sampler.h")

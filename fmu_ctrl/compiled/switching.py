@@ -18,10 +18,15 @@ import ctypes
 import math
 from ctypes import POINTER, c_double, c_int
 
-from fmu_ctrl.compiled.controller import CompiledController, doubles, load_library
+from fmu_ctrl.compiled.controller import (
+    CompiledController,
+    doubles,
+    load_library,
+    reference_fields,
+)
 from fmu_ctrl.compiled.mirrors import NpidParameters, SswParameters, SswSampler
 from fmu_ctrl.controllers.deployment import Deployment
-from fmu_ctrl.controllers.reference import SinusoidReference
+from fmu_ctrl.controllers.reference import Reference
 from fmu_ctrl.controllers.sign_switching import SignSwitchingPID, switching_column_names
 from fmu_ctrl.exceptions import BuildError
 
@@ -58,17 +63,11 @@ def array_sizes(library: ctypes.CDLL, controller: SignSwitchingPID) -> tuple[int
 
 
 def reference_parameters(
-    reference: SinusoidReference,
+    reference: Reference,
 ) -> tuple[NpidParameters, dict[str, ctypes.Array]]:
     """Return the reference as ``NpidParameters`` (other fields 0) and the arrays it points at."""
-    arrays = {
-        "amplitude": doubles(reference.amplitude.tolist()),
-        "omega": doubles(reference.angular_frequency.tolist()),
-        "phase": doubles(reference.phase.tolist()),
-        "offset": doubles(reference.offset.tolist()),
-    }
-    parameters = NpidParameters(joints=reference.joints, **arrays)
-    return parameters, arrays
+    fields, arrays = reference_fields(reference)  # the cosines, or a table's spline
+    return NpidParameters(joints=reference.joints, **fields), arrays
 
 
 def switching_parameters(controller: SignSwitchingPID) -> SswParameters:
@@ -88,7 +87,7 @@ class CompiledSwitchingPID(CompiledController):
     Parameters
     ----------
     controller : SignSwitchingPID
-    reference : SinusoidReference
+    reference : Reference
     period : float
         Sample period h (s).
     max_abs_u : float
@@ -106,7 +105,7 @@ class CompiledSwitchingPID(CompiledController):
     def __init__(
         self,
         controller: SignSwitchingPID,
-        reference: SinusoidReference,
+        reference: Reference,
         period: float,
         max_abs_u: float,
         max_zeta: float,

@@ -52,7 +52,6 @@ from fmu_ctrl.compiled.switching import CompiledSwitchingPID
 from fmu_ctrl.controllers.baselines import KnownSignPID
 from fmu_ctrl.controllers.deployment import deployment_column_names
 from fmu_ctrl.controllers.nussbaum_pid import NussbaumPID
-from fmu_ctrl.controllers.reference import TableReference
 from fmu_ctrl.controllers.sign_switching import SignSwitchingPID
 from fmu_ctrl.exceptions import InputError, SimulationError
 from fmu_ctrl.fmu.guards import refuse_non_finite
@@ -144,11 +143,9 @@ def python_only_feature(scenario: Scenario) -> str:
 def table_input_feature(scenario: Scenario) -> str:
     """Return which table input only the Python loops take, or ``""`` (docs/theory.md §12).
 
-    The C controller computes the sinusoid reference itself, and the compiled
-    loops write the FMU's inputs past :mod:`fmu_ctrl.sim.disturbance`.
+    A table reference runs in C too (``npid_table.c``); a disturbance does not: the
+    compiled loops write the FMU's inputs past :mod:`fmu_ctrl.sim.disturbance`.
     """
-    if isinstance(scenario.reference, TableReference):
-        return "table reference (reference.type 'table'; the C law computes the sinusoid)"
     if scenario.disturbance is not None:
         return "disturbance table (the compiled loops set the FMU inputs directly)"
     return ""
