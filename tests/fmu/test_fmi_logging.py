@@ -3,8 +3,8 @@
 import json
 from pathlib import Path
 
-from conftest import PAPER, SCENARIOS, run_cli
-from test_fault_fmus import fault_scenario
+from helpers import PAPER, SCENARIOS, run_cli
+from helpers.fault_runs import fault_scenario
 
 from fmu_ctrl.fmu.fmi_logging import FmiLogging, configure, fmi_settings
 
