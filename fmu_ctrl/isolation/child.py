@@ -352,9 +352,7 @@ def child_main(
     go.close()
 
     report_time = time_reporter(sender)
-    forward_warnings(sender)
-    if logging is not None:  # the lines travel as messages, in order with the rows
-        configure(logging, lambda k, line: sender.send_bytes(protocol.encode_log(k, line)))
+    forward_reports(sender, logging)
     try:
         with heartbeat(scenario.simulation.limits.max_wall_time, calls):
             result = simulate(
@@ -405,6 +403,19 @@ def forward_warnings(sender: multiprocessing.connection.Connection) -> None:
             default(message, category, *rest)
 
     warnings.showwarning = forward
+
+
+def forward_reports(
+    sender: multiprocessing.connection.Connection, logging: FmiLogging | None
+) -> None:
+    """Send fmu-ctrl's warnings and the FMI logging's lines to the parent from now on.
+
+    The lines travel as messages, in order with the rows, so the parent has
+    every line up to a crash of the FMU.
+    """
+    forward_warnings(sender)
+    if logging is not None:
+        configure(logging, lambda kind, line: sender.send_bytes(protocol.encode_log(kind, line)))
 
 
 def fresh_fault_handler() -> None:
