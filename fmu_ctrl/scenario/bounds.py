@@ -23,6 +23,7 @@ from dataclasses import replace
 from fmu_ctrl.controllers.deployment import deployment_column_names
 from fmu_ctrl.controllers.sign_switching import switching_column_names
 from fmu_ctrl.exceptions import ScenarioError
+from fmu_ctrl.scenario.inputs_config import check_table_coverage
 from fmu_ctrl.scenario.scenario import CO_SIMULATION, ControllerConfig, Scenario, archive_limits
 
 #: Bytes one results value costs while a run is written: a Python float in a
@@ -100,6 +101,7 @@ def check_bounds(scenario: Scenario, stop_field: str = "simulation.stop_time") -
     """
     sim = scenario.simulation
     check_representable(scenario)
+    check_table_coverage(scenario, stop_field)  # a table must cover a --stop-time too
     if sim.mode == "sampled":
         check_sampled_grid(scenario, stop_field)
     rows_bytes, solver_bytes, what = memory_estimate(scenario)

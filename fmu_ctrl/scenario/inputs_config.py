@@ -257,3 +257,21 @@ def absolute_table_files(document: dict[str, Any], scenario_path: Path) -> None:
         block = document.get(key)
         if is_table(block) and isinstance(block.get("file"), str):
             block["file"] = str(table_path(block, scenario_path))
+
+
+def check_table_coverage(scenario: Any, stop_field: str) -> None:
+    """Refuse a stop time changed after the checks (``--stop-time``) past a table's end.
+
+    Raises
+    ------
+    ScenarioError
+        Naming `stop_field` and the table.
+    """
+    stop = scenario.simulation.stop_time
+    for key, table in (("reference", scenario.reference), ("disturbance", scenario.disturbance)):
+        times = getattr(table, "times", None)
+        if times is not None and times[-1] < stop:
+            raise ScenarioError(
+                scenario.source, stop_field,
+                f"{stop:g} s is past the end of {key}.file ({times[-1]:g} s)",
+            )  # fmt: skip

@@ -116,3 +116,13 @@ def test_validate_names_the_file_and_field_exit_2(tmp_path):
     done = run_cli("validate", path)
     assert done.returncode == 2
     assert done.stderr.strip().splitlines() == [f"fmu-ctrl: error: {path}: {expected}"]
+
+
+def test_a_stop_time_past_the_table_is_refused_from_the_command_line(tmp_path):
+    """--stop-time changes the run after the file's checks: the table must still cover it."""
+    done = run_cli("simulate", TABLE_SCENARIO, "--stop-time", 12, "--out", tmp_path / "o")
+    assert done.returncode == 2
+    assert done.stderr.strip().splitlines() == [
+        f"fmu-ctrl: error: {TABLE_SCENARIO}: --stop-time: 12 s is past the end of "
+        "reference.file (10 s)"
+    ]
