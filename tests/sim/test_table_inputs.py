@@ -74,15 +74,23 @@ def test_disturbance_enters_after_the_input_scale(tmp_path, mode, interface):
     assert np.max(np.abs(undisturbed.data["q[1]"] - result.data["q[1]"])) > 1e-3
 
 
-@pytest.mark.parametrize("base", ["deployed.json", "unknown_direction_deployed.json", None])
+@pytest.mark.parametrize(
+    "base", ["deployed.json", "unknown_direction_deployed.json", "known_sign", None]
+)
 def test_the_c_controller_evaluates_the_table_as_python_does(base):
     """The C spline (npid_table.c) against TableReference, through whole runs: sampled at
-    every sample (the Nussbaum PID's and the sign-switching PID's samplers, the layer on)
+    every sample (the Nussbaum PID's, the sign-switching and known-sign PIDs' samplers)
     and continuous (the compiled law); q_d, qd_d, q and u equal to 1e-12."""
     if base is None:
         doc = document(TABLE_SCENARIO)
         doc["reference"]["file"] = str(DATA / "paper_cosines.csv")
         doc["simulation"]["stop_time"] = 2.0
+    elif base == "known_sign":  # the known-sign PID's C sampler reads it too
+        doc = table_twin(document(SCENARIOS / "paper.json"))
+        doc["controller"] = {"type": "known_sign_pid", "gamma": 0.8, "gain": 40.0}
+        doc["simulation"] = {"mode": "sampled", "period": 1e-3, "stop_time": 1.0,
+                             "output_interval": 1e-3}  # fmt: skip
+        doc["output"] = {"directory": "unused", "figures": False}
     else:
         doc = table_twin(document(SCENARIOS / base))
         doc["simulation"].update(stop_time=1.0, output_interval=doc["simulation"]["period"])
