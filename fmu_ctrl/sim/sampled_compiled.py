@@ -137,6 +137,17 @@ def python_only_feature(scenario: Scenario) -> str:
         return f"baseline controller ({kind})"
     if scenario.plant.measurement_noise is not None:
         return "measurement noise (plant.measurement_noise)"
+    return table_input_feature(scenario)
+
+
+def table_input_feature(scenario: Scenario) -> str:
+    """Return which table input only the Python loops take, or ``""`` (docs/theory.md §12).
+
+    A table reference runs in C too (``npid_table.c``); a disturbance does not: the
+    compiled loops write the FMU's inputs past :mod:`fmu_ctrl.sim.disturbance`.
+    """
+    if scenario.disturbance is not None:
+        return "disturbance table (the compiled loops set the FMU inputs directly)"
     return ""
 
 
