@@ -4,10 +4,14 @@ The schema accepts any positive number, but a ``stop_time`` of 1e12 with an
 ``output_interval`` of 0.01 asks for an output grid of terabytes, 1e6 RBF
 nodes for an LSODA Jacobian of 7 TiB, a width of 5e-324 for a division by
 zero, and gamma = 1e308 for gains no double can hold.  :func:`check_bounds`
-refuses them with one line naming the field, in ``validate`` and in
-``simulate`` alike (both call it through
-:func:`fmu_ctrl.scenario.scenario.load_scenario`, and ``simulate`` again after a
-``--stop-time`` override), so what ``validate`` passes, ``simulate`` accepts.
+refuses them with one line naming the field.  It runs in one step,
+:func:`ready_to_run`, after the run's overrides (the command line's
+``--stop-time``, ``--max-*`` and ``--compile-sources``): the library's
+:func:`fmu_ctrl.sim.master.simulate` calls it on every scenario it runs (a sweep
+worker's too), ``fmu-ctrl validate`` and ``simulate`` call it on the file, and a
+sweep on each run it expands, so all of them accept exactly the same scenarios.
+:func:`fmu_ctrl.scenario.scenario.load_scenario` does not: a scenario loaded is
+not yet run, and its limits may still be raised.
 
 Memory is estimated from what the run holds at once: every output row (as
 Python floats in the recorder, then as an array and as CSV text) and the
@@ -179,6 +183,48 @@ def linked_gains_overflow(gamma: float, k_delta: float) -> str:
             f"of a double (k_i = gamma^2 k_delta = {k_i:g})"
         )
     return ""
+
+
+def ready_to_run(
+    scenario: Scenario,
+    *,
+    stop_time: float | None = None,
+    compile_sources: bool = False,
+    **limits: float | None,
+) -> Scenario:
+    """Return the scenario with a run's overrides applied, once its bounds are checked.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        Validated (schema and cross-field rules).
+    stop_time : float, optional
+        ``--stop-time``: replaces ``simulation.stop_time`` (and an output interval
+        longer than it); messages name the flag.
+    compile_sources : bool
+        ``--compile-sources``: a source-only FMU may be compiled.
+    **limits : float or None
+        The ``--max-*`` flags, by ``simulation.limits`` key (None: not given).
+
+    Returns
+    -------
+    Scenario
+
+    Raises
+    ------
+    ScenarioError
+        Naming the field (or the flag) and the bound.
+    """
+    scenario = with_raised_limits(scenario, **limits)
+    if compile_sources:
+        scenario = replace(scenario, plant=replace(scenario.plant, compile_sources=True))
+    stop_field = "simulation.stop_time"
+    if stop_time is not None:
+        interval = min(scenario.simulation.output_interval, stop_time)
+        simulation = replace(scenario.simulation, stop_time=stop_time, output_interval=interval)
+        scenario, stop_field = replace(scenario, simulation=simulation), "--stop-time"
+    check_bounds(scenario, stop_field)
+    return scenario
 
 
 def with_raised_limits(scenario: Scenario, **limits: float | None) -> Scenario:

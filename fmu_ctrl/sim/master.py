@@ -19,6 +19,7 @@ from fmu_ctrl.controllers.rbf import RBFNetwork
 from fmu_ctrl.fmu.plant import open_plant
 from fmu_ctrl.fmu.preflight import ResolvedFmu
 from fmu_ctrl.fmu.units import FirstStepCheck, warn_about_start
+from fmu_ctrl.scenario.bounds import ready_to_run
 from fmu_ctrl.scenario.scenario import Scenario, load_scenario, scenario_from_dict
 from fmu_ctrl.sim.continuous import run_continuous
 from fmu_ctrl.sim.continuous_compiled import closed_loop
@@ -94,13 +95,21 @@ def simulate(
     SimulationResult
         ``status`` tells whether it reached the stop time.
 
+    Raises
+    ------
+    ScenarioError
+        A scenario ``fmu-ctrl validate`` refuses, with the same line: schema,
+        cross-field rules and what the run can afford
+        (:func:`fmu_ctrl.scenario.bounds.ready_to_run`).
+
     Examples
     --------
     >>> import fmu_ctrl
     >>> result = fmu_ctrl.simulate("scenarios/paper.json",
     ...                            overrides={"simulation.stop_time": 1.0})  # doctest: +SKIP
     """
-    scenario = as_scenario(scenario, overrides)
+    # The bounds after any overrides: what validate refuses, the library refuses too.
+    scenario = ready_to_run(as_scenario(scenario, overrides))
     controller = build_controller(scenario)
     mode = scenario.simulation.mode
     with open_plant(scenario.plant, scenario.joints, mode, fmu) as plant:
