@@ -24,7 +24,6 @@ import tempfile
 import zipfile
 from collections.abc import Sequence
 from ctypes import POINTER, byref, c_double, c_size_t
-from dataclasses import replace
 from pathlib import Path
 from types import TracebackType
 from typing import Any
@@ -49,7 +48,6 @@ from fmu_ctrl.exceptions import FmuError, SimulationError
 from fmu_ctrl.fmu.archive import binary_platform
 from fmu_ctrl.fmu.preflight import (
     ResolvedFmu,
-    chosen_interface,
     fmi2_type,
     resolve_fmu,
     variable_by_name,
@@ -157,7 +155,7 @@ class PlantFMU:
         self._libraries = fmu.libraries  # compiled from a source-only FMU's sources
         self.fmi3 = fmu.description.fmiVersion.startswith("3.")
         self._fmi = "fmi3" if self.fmi3 else "fmi2"  # prefix of the FMI function names
-        self.identity = replace(fmu.identity, interface=self.interface)
+        self.identity = fmu.identity.with_interface(self.interface)
         self.joints = joints
         self.log: list[str] = []
         self._unzipdir: str | None = None
@@ -715,6 +713,6 @@ def open_plant(
     ModelExchangePlant or CoSimulationPlant
     """
     fmu = fmu if fmu is not None else resolve_fmu(config)
-    interface = chosen_interface(fmu.description, config, mode, fmu.path)
+    interface = fmu.identity.interface_for(mode, config.interface)
     kind = ModelExchangePlant if interface == MODEL_EXCHANGE else CoSimulationPlant
     return kind(fmu, config, joints, load)

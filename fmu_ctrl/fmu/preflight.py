@@ -6,12 +6,13 @@ fmpy must never open, parse or extract an unsafe zip), the model description
 parsed and the file hashed once, and the :class:`ResolvedFmu` is handed on to
 the runtime wrapper (:mod:`fmu_ctrl.fmu.plant`) and to the isolation parent.  The
 same functions serve ``fmu-ctrl inspect`` (:func:`read_interface`) and the
-mapping checks (:func:`chosen_interface`, :func:`variable_by_name`).
+mapping checks (:func:`variable_by_name`; the interface from
+:meth:`fmu_ctrl.fmu.identity.FmuIdentity.interface_for`).
 """
 
 import difflib
 import hashlib
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -20,20 +21,10 @@ from fmpy.model_description import ModelDescription, ScalarVariable, Unit
 
 from fmu_ctrl.exceptions import FmuError
 from fmu_ctrl.fmu.archive import ArchiveFacts, check_fmu_archive
+from fmu_ctrl.fmu.identity import FmuIdentity, offered_interfaces
 from fmu_ctrl.fmu.interface import FmuInterface, FmuUnit, FmuVariable
-from fmu_ctrl.fmu.units import SI_BASE_UNITS, command_unit_label
+from fmu_ctrl.fmu.units import SI_BASE_UNITS
 from fmu_ctrl.scenario.scenario import CO_SIMULATION, MODEL_EXCHANGE, PlantConfig
-
-
-@dataclass(frozen=True)
-class FmuIdentity:
-    """What identifies the plant a run used, for the summary."""
-
-    path: str
-    model_name: str
-    guid: str
-    sha256: str
-    interface: str = ""  # the FMI interface driven; "" when not known (a crashed child)
 
 
 def plant_fmu_path(config: PlantConfig) -> Path:
@@ -141,13 +132,32 @@ def resolve_fmu(config: PlantConfig) -> ResolvedFmu:
     path = plant_fmu_path(config)
     archive = check_fmu_archive(path, config.archive_limits, config.compile_sources)
     description = parsed_model_description(path)
-    identity = FmuIdentity(str(path), description.modelName, description.guid, file_sha256(path))
+    identity = identity_of(path, description)
     libraries: dict[str, Path] = {}
     if not archive.binaries:  # only with compile_sources: the archive check refuses otherwise
         from fmu_ctrl.fmu.sources import compiled_libraries
 
         libraries = compiled_libraries(path, description, identity.sha256)
     return ResolvedFmu(path, archive, description, identity, libraries)
+
+
+def identity_of(path: Path, description: ModelDescription) -> FmuIdentity:
+    """Return what a run keeps of the FMU: name, GUID, hash, interfaces offered, input units."""
+    has = {MODEL_EXCHANGE: description.modelExchange, CO_SIMULATION: description.coSimulation}
+    units = declared_units(description)
+    inputs = tuple((v.name, units(v)) for v in description.modelVariables if v.causality == "input")
+    return FmuIdentity(str(path), description.modelName, description.guid, file_sha256(path),
+                       offered=offered_interfaces(has), input_units=inputs)  # fmt: skip
+
+
+def declared_units(description: ModelDescription) -> Callable[[ScalarVariable], str]:
+    """Return variable -> its declared unit: its own, else its declared type's (``""``: none)."""
+    units = {t.name: t.unit for t in description.typeDefinitions}
+
+    def unit(v: ScalarVariable) -> str:
+        return v.unit or (units.get(v.declaredType.name) if v.declaredType else None) or ""
+
+    return unit
 
 
 def read_interface(path: Path) -> FmuInterface:
@@ -163,12 +173,11 @@ def read_interface(path: Path) -> FmuInterface:
     FmuInterface
     """
     d = model_description_of(path)
-    units = {t.name: t.unit for t in d.typeDefinitions}
+    unit = declared_units(d)
 
     def variable(v: ScalarVariable) -> FmuVariable:
-        unit = v.unit or (units.get(v.declaredType.name) if v.declaredType else None)
         start, text = v.start or "", v.description or ""
-        return FmuVariable(v.name, v.causality, v.variability, v.type, unit or "", start, text)
+        return FmuVariable(v.name, v.causality, v.variability, v.type, unit(v), start, text)
 
     return FmuInterface(
         path=str(path),
@@ -193,50 +202,6 @@ def unit_definition(unit: Unit) -> FmuUnit:
         return FmuUnit(unit.name, (), None)
     exponents = tuple((b, getattr(base, b)) for b in SI_BASE_UNITS if getattr(base, b))
     return FmuUnit(unit.name, exponents, float(base.factor), float(base.offset))
-
-
-def mapped_command_unit(path: Path, config: PlantConfig) -> str:
-    """Return the unit of u the mapping gives it: the inputs' declared units and scales.
-
-    Parameters
-    ----------
-    path : Path
-        The plant FMU file.
-    config : PlantConfig
-
-    Returns
-    -------
-    str
-        For axis labels, e.g. ``"N.m"``; see :func:`fmu_ctrl.fmu.units.command_unit_label`.
-    """
-    declared = {v.name: v.unit for v in read_interface(path).variables}
-    units = [declared.get(s.name, "") for s in config.inputs]
-    return command_unit_label(units, [s.scale for s in config.inputs])
-
-
-def chosen_interface(
-    description: ModelDescription, config: PlantConfig, mode: str, path: Path
-) -> str:
-    """Return the FMI interface to use: the requested one, else the mode's natural one.
-
-    Continuous mode integrates the FMU's states with the controller's, so it
-    needs model exchange; sampled mode takes model exchange when the FMU has it,
-    else co-simulation.
-    """
-    has = {MODEL_EXCHANGE: description.modelExchange, CO_SIMULATION: description.coSimulation}
-    offered = [name for name, element in has.items() if element is not None]
-    wanted = config.interface
-    if wanted is None:
-        wanted = (
-            MODEL_EXCHANGE if mode == "continuous" or MODEL_EXCHANGE in offered else CO_SIMULATION
-        )
-    if wanted not in offered:
-        raise FmuError(
-            f"{path}: has no {wanted} interface (offers: {', '.join(offered) or 'none'})"
-        )
-    if mode == "continuous" and wanted != MODEL_EXCHANGE:
-        raise FmuError(f"{path}: continuous mode needs the model_exchange interface")
-    return wanted
 
 
 #: FMI 3.0's variable types by the FMI 2.0 type a mapping role asks for.

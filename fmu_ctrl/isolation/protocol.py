@@ -29,7 +29,7 @@ import struct
 from collections.abc import Callable
 from typing import Any
 
-from fmu_ctrl.fmu.preflight import FmuIdentity
+from fmu_ctrl.fmu.identity import FmuIdentity
 from fmu_ctrl.sim.recording import SimulationResult
 from fmu_ctrl.sim.status import RunStatus
 
@@ -82,7 +82,7 @@ def encode_result(result: Any) -> bytes:
     """Return a :class:`fmu_ctrl.sim.recording.SimulationResult` without its rows as a message."""
     fields = {f.name: getattr(result, f.name) for f in dataclasses.fields(result)}
     fields["columns"] = list(fields.pop("data").dtype.names)
-    fields["fmu"] = dataclasses.asdict(fields["fmu"])
+    fields["fmu"] = fields["fmu"].plain()
     fields["status"] = str(fields["status"].value)
     return RESULT + json.dumps(fields, default=_plain).encode()
 
@@ -181,10 +181,11 @@ def _counts(value: Any) -> bool:
 
 
 def _identity(value: Any) -> bool:
-    names = {f.name for f in dataclasses.fields(FmuIdentity)}
-    return isinstance(value, dict) and set(value) == names and all(
-        isinstance(v, str) for v in value.values()
-    )  # fmt: skip
+    try:
+        FmuIdentity.from_plain(value)
+    except ValueError:
+        return False
+    return True
 
 
 def _strings(value: Any) -> bool:
@@ -225,6 +226,6 @@ def _result_fields(data: Any, row_width: int | None) -> dict[str, Any]:
         if name in data and not check(data[name]):
             raise ProtocolError(f"a result whose {name!r} has the wrong type")
     data["status"] = RunStatus(data["status"])
-    data["fmu"] = FmuIdentity(**data["fmu"])
+    data["fmu"] = FmuIdentity.from_plain(data["fmu"])
     data["warnings"] = tuple(data["warnings"])
     return data

@@ -10,7 +10,6 @@ its own tolerances), never a setting the run did not use.
 
 import platform
 from importlib.metadata import PackageNotFoundError, version
-from pathlib import Path
 from typing import Any
 
 from fmu_ctrl import __version__
@@ -22,7 +21,7 @@ from fmu_ctrl.outputs.metrics import (
     tracking_verdict,
 )
 from fmu_ctrl.review.design import scenario_gain_bounds
-from fmu_ctrl.scenario.scenario import CO_SIMULATION, MODEL_EXCHANGE, Scenario
+from fmu_ctrl.scenario.scenario import CO_SIMULATION, Scenario
 from fmu_ctrl.sim.recording import SimulationResult
 
 #: Version of the layout of summary.json and results.csv (see CHANGELOG.md).
@@ -35,19 +34,11 @@ def interface_used(result: SimulationResult, scenario: Scenario) -> str:
     """Return the FMI interface the run drove the plant through.
 
     The plant records it; a run whose child process died before reporting has
-    no record, and then the choice is made again as the plant would have made it.
+    no record, and then the FMU's identity (the interfaces it offers) gives the
+    choice the plant would have made: the FMU is not opened again.
     """
-    if result.fmu.interface:
-        return result.fmu.interface
-    if scenario.simulation.mode == "continuous":
-        return MODEL_EXCHANGE
-    if scenario.plant.interface is not None:
-        return scenario.plant.interface
-    from fmu_ctrl.fmu.preflight import chosen_interface, model_description_of
-
-    path = Path(result.fmu.path)
     try:
-        return chosen_interface(model_description_of(path), scenario.plant, "sampled", path)
+        return result.fmu.interface_for(scenario.simulation.mode, scenario.plant.interface)
     except FmuCtrlError:
         return ""
 

@@ -12,13 +12,13 @@ import io
 import json
 from collections.abc import Callable, Iterator
 from functools import partial
+from os import PathLike
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from fmu_ctrl.exceptions import FmuCtrlError
-from fmu_ctrl.fmu.preflight import mapped_command_unit
+from fmu_ctrl.fmu.units import command_unit_label
 from fmu_ctrl.outputs.directory import (
     OutputDirectory,
     OutputWriteError,
@@ -57,10 +57,11 @@ def results_mat(data: np.ndarray) -> bytes:
 
 def run_labels(result: SimulationResult, scenario: Scenario) -> dict[str, Any]:
     """Return what the figures say besides the data (:class:`~.plots.RunLabels`' fields)."""
-    try:
-        unit = mapped_command_unit(Path(result.fmu.path), scenario.plant)
-    except FmuCtrlError:  # an FMU that cannot be read again still gets its figures
-        unit = "FMU input units"
+    # The units travel in the FMU's identity: the FMU is not opened again after the run.
+    inputs = scenario.plant.inputs
+    unit = command_unit_label(
+        [result.fmu.unit_of(s.name) for s in inputs], [s.scale for s in inputs]
+    )
     return {"scenario": scenario.name, "status": str(result.status),
             "end_time": result.end_time, "command_unit": unit}  # fmt: skip
 
@@ -102,7 +103,7 @@ def json_safe(value: Any) -> Any:
 def write_outputs(
     result: SimulationResult,
     scenario: Scenario,
-    directory: OutputDirectory,
+    directory: "OutputDirectory | str | PathLike[str]",
     late_interrupt: Callable[[], bool] | None = None,
     figure_worker: "FigureWorker | None" = None,
 ) -> list[Path]:
@@ -117,8 +118,9 @@ def write_outputs(
     result : SimulationResult
         A complete or partial run.
     scenario : Scenario
-    directory : OutputDirectory
-        Checked and locked (:class:`fmu_ctrl.outputs.directory.OutputDirectory`).
+    directory : OutputDirectory, str or path
+        Checked and locked (:class:`fmu_ctrl.outputs.directory.OutputDirectory`), or a
+        plain folder, which is created, checked and locked here for the write.
     late_interrupt : callable, optional
         Asked just before summary.json is written: when it says an interrupt
         arrived while the files were written, a complete run is recorded as
@@ -137,7 +139,17 @@ def write_outputs(
     OutputWriteError
         Naming the file that could not be written and why; the files written
         before it are kept (and listed in the message).
+
+    Examples
+    --------
+    >>> import fmu_ctrl
+    >>> scenario = fmu_ctrl.load_scenario("scenarios/paper.json")  # doctest: +SKIP
+    >>> result = fmu_ctrl.simulate(scenario)  # doctest: +SKIP
+    >>> files = fmu_ctrl.write_outputs(result, scenario, "results/paper")  # doctest: +SKIP
     """
+    if not isinstance(directory, OutputDirectory):
+        with OutputDirectory(Path(directory)) as opened:
+            return write_outputs(result, scenario, opened, late_interrupt, figure_worker)
     from fmu_ctrl.outputs.figure_worker import FigureFailed
 
     writers, figures = file_writers(result, scenario, directory, late_interrupt, figure_worker)

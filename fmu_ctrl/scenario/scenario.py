@@ -168,7 +168,7 @@ class Limits:
     max_abs_u: float = 1.0e5
     max_zeta: float = 1.0e3
     max_wall_time: float = 600.0
-    # Resource bounds checked before the run (fmu_ctrl/scenario/bounds.py, fmu_ctrl/fmu/archive.py).
+    # Resource bounds checked before the run (fmu_ctrl/sim/limits.py, fmu_ctrl/fmu/archive.py).
     max_memory_mib: float = 4096.0
     max_fmu_steps: float = 1.0e9
     max_fmu_unpacked_mib: float = 1024.0

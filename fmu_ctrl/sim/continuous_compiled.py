@@ -22,7 +22,6 @@ from __future__ import annotations
 import ctypes
 import math
 from ctypes import POINTER, Structure, byref, c_double, c_int, c_void_p
-from typing import cast
 
 import numpy as np
 
@@ -42,9 +41,8 @@ from fmu_ctrl.fmu.guards import refuse_non_finite
 from fmu_ctrl.fmu.plant import ModelExchangePlant, PlantFMU
 from fmu_ctrl.fmu.raw_fmi import LAST_GOOD_STATUS, raw_calls_apply, raw_model_exchange_calls
 from fmu_ctrl.isolation.heartbeat import beat
-from fmu_ctrl.scenario.scenario import Scenario
 from fmu_ctrl.sim.continuous import ClosedLoop
-from fmu_ctrl.sim.sampled_compiled import compiled_controller_chosen, compiled_row
+from fmu_ctrl.sim.sampled_compiled import compiled_row
 
 
 class NpidLaw(Structure):
@@ -233,22 +231,3 @@ class CompiledClosedLoop(ClosedLoop):
             raise SimulationError(f"{name}: the FMU asked to terminate at t = {t:g}")
         if self._enter_event.value:
             raise SimulationError(f"{name}: the FMU asked for an event at t = {t:g}")
-
-
-def closed_loop(scenario: Scenario, plant: ModelExchangePlant, controller: object) -> ClosedLoop:
-    """Return the closed loop of a continuous run: compiled where it applies and is chosen.
-
-    Raises
-    ------
-    BuildError
-        For ``controller_implementation: "compiled"`` when the library cannot be built.
-    InputError
-        For ``"compiled"`` with a feature only the Python controller has.
-    """
-    estimator = scenario.plant.velocity_estimator
-    filtered = estimator is not None
-    if scenario.controller.deployment is not None:  # sampled mode only; the C law has no layer
-        return ClosedLoop(plant, controller, scenario.reference, estimator)
-    if compiled_controller_chosen(scenario) and compiled_loop_applies(plant, controller, filtered):
-        return CompiledClosedLoop(plant, cast(NussbaumPID, controller), scenario.reference)
-    return ClosedLoop(plant, controller, scenario.reference, estimator)

@@ -1,11 +1,12 @@
 """The co-simulation master: where the plant FMU meets the controller.
 
 :func:`simulate` builds the controller a scenario describes, opens its plant
-FMU and hands both to the loop of the scenario's mode: continuous
+FMU and hands both to the loop of the scenario's mode and controller implementation,
+chosen in the one registry :mod:`fmu_ctrl.sim.loops`: continuous
 (:mod:`fmu_ctrl.sim.continuous`, one ODE of plant and controller states) or
 sampled (:mod:`fmu_ctrl.sim.sampled`, the controller at a fixed period with u
-held).  Rows are recorded by :mod:`fmu_ctrl.sim.recording`; how a run ended is
-decided in :mod:`fmu_ctrl.sim.status`.
+held), each with a compiled twin.  Rows are recorded by
+:mod:`fmu_ctrl.sim.recording`; how a run ended is decided in :mod:`fmu_ctrl.sim.status`.
 """
 
 from collections.abc import Mapping
@@ -19,10 +20,9 @@ from fmu_ctrl.controllers.rbf import RBFNetwork
 from fmu_ctrl.fmu.plant import open_plant
 from fmu_ctrl.fmu.preflight import ResolvedFmu
 from fmu_ctrl.fmu.units import FirstStepCheck, warn_about_start
-from fmu_ctrl.scenario.bounds import ready_to_run
 from fmu_ctrl.scenario.scenario import Scenario, load_scenario, scenario_from_dict
-from fmu_ctrl.sim.continuous import run_continuous
-from fmu_ctrl.sim.continuous_compiled import closed_loop
+from fmu_ctrl.sim.limits import ready_to_run
+from fmu_ctrl.sim.loops import loop_for
 from fmu_ctrl.sim.recording import (
     ColumnLayout,
     Recorder,
@@ -31,8 +31,6 @@ from fmu_ctrl.sim.recording import (
     check_recorded_columns,
     extra_columns,
 )
-from fmu_ctrl.sim.sampled import run_sampled
-from fmu_ctrl.sim.sampled_compiled import compiled_controller_chosen, run_sampled_compiled
 from fmu_ctrl.sim.status import Progress
 
 
@@ -100,7 +98,7 @@ def simulate(
     ScenarioError
         A scenario ``fmu-ctrl validate`` refuses, with the same line: schema,
         cross-field rules and what the run can afford
-        (:func:`fmu_ctrl.scenario.bounds.ready_to_run`).
+        (:func:`fmu_ctrl.sim.limits.ready_to_run`).
 
     Examples
     --------
@@ -120,13 +118,8 @@ def simulate(
         check = FirstStepCheck(scenario.plant.positions, layout.slices["q"], on_row)
         recorded = plant.read_recorded if scenario.plant.recorded else None
         recorder = Recorder(layout, scenario.simulation.limits, check, recorded)
-        if mode == "continuous":
-            loop = closed_loop(scenario, plant, controller)
-            result = run_continuous(scenario, loop, recorder, progress)
-        elif compiled_controller_chosen(scenario):
-            result = run_sampled_compiled(scenario, plant, controller, recorder, progress)
-        else:
-            result = run_sampled(scenario, plant, controller, recorder, progress)
+        run_loop = loop_for(scenario)  # the one registry of loops (fmu_ctrl.sim.loops)
+        result = run_loop(scenario, plant, controller, recorder, progress)
     return replace(result, warnings=(*start, *check.issued))
 
 

@@ -17,9 +17,9 @@ from fmu_ctrl.controllers.deployment import deployment_column_names
 from fmu_ctrl.controllers.nussbaum_pid import ControlTerms
 from fmu_ctrl.controllers.sign_switching import switching_column_names
 from fmu_ctrl.exceptions import ScenarioError
-from fmu_ctrl.fmu.preflight import FmuIdentity
+from fmu_ctrl.fmu.identity import FmuIdentity
 from fmu_ctrl.scenario.scenario import Limits, Scenario
-from fmu_ctrl.sim.status import Progress, RunStatus, loop_ending
+from fmu_ctrl.sim.status import Progress, RunStatus, limit_message, loop_ending
 
 RowSink = Callable[[list[float]], None]
 
@@ -185,11 +185,11 @@ class Recorder:
         if not all(finite):
             return f"non-finite value in {self.layout.names[finite.index(False)]}"
         if max(map(abs, row[self._q])) > limits.max_abs_q:
-            return f"|q| exceeded {limits.max_abs_q:g} rad"
+            return limit_message("max_abs_q", limits)
         if max(map(abs, row[self._u])) > limits.max_abs_u:
-            return f"|u| exceeded {limits.max_abs_u:g}"
+            return limit_message("max_abs_u", limits)
         if abs(row[self._zeta]) > limits.max_zeta:
-            return f"|zeta| exceeded {limits.max_zeta:g}"
+            return limit_message("max_zeta", limits)
         return ""
 
     def array(self) -> np.ndarray:
@@ -201,16 +201,16 @@ def command_violation(u: Sequence[float], xi: Sequence[float], limits: Limits) -
     """Return why a control step breaks the |u| or zeta limit, or ``""`` (cheap: every step)."""
     bound = limits.max_abs_u
     if not all(-bound <= v <= bound for v in u):  # a NaN fails both comparisons
-        return f"|u| exceeded {bound:g}"
+        return limit_message("max_abs_u", limits)
     if not abs(xi[-1]) <= limits.max_zeta:
-        return f"|zeta| exceeded {limits.max_zeta:g}"
+        return limit_message("max_zeta", limits)
     return ""
 
 
 def wall_time_exceeded(started: float, limits: Limits) -> str:
     """Return a message if the run has used up its wall-clock budget, else ``""``."""
     if time.perf_counter() - started > limits.max_wall_time:
-        return f"wall-time limit of {limits.max_wall_time:g} s reached"
+        return limit_message("max_wall_time", limits)
     return ""
 
 

@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import ctypes
 import math
-import sys
 import time
 
 import numpy as np
@@ -27,13 +26,10 @@ from fmu_ctrl.compiled.controller import (
     OK,
     U_EXCEEDED,
     CompiledController,
-    compiler_available,
-    library_path,
 )
 from fmu_ctrl.compiled.switching import CompiledSwitchingPID
 from fmu_ctrl.controllers.nussbaum_pid import NussbaumPID
 from fmu_ctrl.controllers.sign_switching import SignSwitchingPID
-from fmu_ctrl.exceptions import InputError
 from fmu_ctrl.fmu.guards import refuse_non_finite
 from fmu_ctrl.fmu.plant import CoSimulationPlant, PlantFMU
 from fmu_ctrl.fmu.raw_fmi import LAST_GOOD_STATUS, raw_calls, raw_calls_apply, step_failure
@@ -46,71 +42,13 @@ from fmu_ctrl.sim.sampled import (
     HeldInputPlant,
     sampled_velocity_estimator,
 )
-from fmu_ctrl.sim.status import Progress
-
-
-def compiled_controller_chosen(scenario: Scenario) -> bool:
-    """Return whether the sampled loop runs the compiled controller.
-
-    ``"compiled"`` insists (a missing compiler is an error), ``"auto"`` takes it
-    when it can be built and else falls back to the Python controller (one line
-    on stderr, once per process, says so: no C compiler or no C sources), ``"python"``
-    never does.
-
-    Raises
-    ------
-    BuildError
-        For ``"compiled"`` when the library cannot be built.
-    """
-    choice = scenario.simulation.controller_implementation
-    python_only = python_only_feature(scenario)
-    if python_only:
-        # The compiled controller is the paper's law alone: "auto" takes the Python path.
-        if choice == "compiled":
-            raise InputError(
-                f"{scenario.source}: simulation.controller_implementation: 'compiled' has no "
-                f"{python_only}; use 'auto' or 'python'"
-            )
-        return False
-    if choice == "compiled":
-        library_path()
-        return True
-    if choice != "auto":
-        return False
-    if compiler_available():
-        return True
-    if not _FELL_BACK:
-        _FELL_BACK.append(True)
-        print(
-            "fmu-ctrl: the compiled controller cannot be built here (no C compiler or no C "
-            "sources); running the Python controller",
-            file=sys.stderr,
-        )
-    return False
-
-
-#: Set once the line of :func:`compiled_controller_chosen`'s fallback was written.
-_FELL_BACK: list[bool] = []
-
-
-def python_only_feature(scenario: Scenario) -> str:
-    """Return what of the scenario only the Python path implements, or ``""``."""
-    kind = scenario.controller.type
-    if kind == "sign_switching_pid" and scenario.simulation.mode == "continuous":
-        return "sign_switching_pid in continuous mode (its switch events are located in Python)"
-    if kind not in ("nussbaum_pid", "sign_switching_pid"):
-        return f"baseline controller ({kind})"
-    if scenario.plant.measurement_noise is not None:
-        return "measurement noise (plant.measurement_noise)"
-    return ""
+from fmu_ctrl.sim.status import Progress, limit_message
 
 
 def violation(code: int, scenario: Scenario) -> str:
     """Return the message of a limit broken in C, worded as ``command_violation`` words it."""
-    limits = scenario.simulation.limits
-    if code == U_EXCEEDED:
-        return f"|u| exceeded {limits.max_abs_u:g}"
-    return f"|zeta| exceeded {limits.max_zeta:g}"
+    key = "max_abs_u" if code == U_EXCEEDED else "max_zeta"
+    return limit_message(key, scenario.simulation.limits)
 
 
 def compiled_row(t: float, terms: list[float], q: list[float], qd: list[float],

@@ -23,6 +23,20 @@ EXIT_OK, EXIT_FAILED, EXIT_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
 #: The message of a run the user interrupted (Ctrl-C or SIGTERM).
 INTERRUPTED_MESSAGE = "interrupted by the user"
 
+#: How a run that stops on a limit says so, by the ``simulation.limits`` key: the one
+#: wording for every loop (Python and C), formatted with the limit's value.
+LIMIT_MESSAGES = {
+    "max_abs_q": "|q| exceeded {:g} rad",
+    "max_abs_u": "|u| exceeded {:g}",
+    "max_zeta": "|zeta| exceeded {:g}",
+    "max_wall_time": "wall-time limit of {:g} s reached",
+}
+
+
+def limit_message(key: str, limits: object) -> str:
+    """Return the message of a run stopped on the limit `key` of `limits` (``Limits``)."""
+    return LIMIT_MESSAGES[key].format(getattr(limits, key))
+
 
 class RunStatus(StrEnum):
     """How a run ended; its value is the word written to summary.json.

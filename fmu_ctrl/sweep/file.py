@@ -512,7 +512,7 @@ def check_run(document: dict[str, Any], sweep_source: str, source: str) -> None:
     ScenarioError
         Naming the sweep file, the run and the field.
     """
-    from fmu_ctrl.scenario.bounds import check_bounds
+    from fmu_ctrl.sim.limits import check_bounds
 
     placeholder = Path(sweep_source).parent / "run.json"
     validate_document(document, source, placeholder)

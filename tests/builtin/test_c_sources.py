@@ -53,13 +53,13 @@ def test_auto_falls_back_to_python_with_one_line_when_nothing_can_be_built(
     import json
 
     from fmu_ctrl.scenario.scenario import scenario_from_document
-    from fmu_ctrl.sim import sampled_compiled
+    from fmu_ctrl.sim import loops
 
     document = json.loads((c_sources.CHECKOUT / "scenarios" / "deployed.json").read_text())
     scenario = scenario_from_document(document, c_sources.CHECKOUT / "scenarios" / "x.json", "x")
-    monkeypatch.setattr(sampled_compiled, "compiler_available", lambda: False)
-    monkeypatch.setattr(sampled_compiled, "_FELL_BACK", [])
-    assert sampled_compiled.compiled_controller_chosen(scenario) is False
-    assert sampled_compiled.compiled_controller_chosen(scenario) is False
+    monkeypatch.setattr(loops, "compiler_available", lambda: False)
+    monkeypatch.setattr(loops, "_FELL_BACK", [])
+    assert loops.implementation(scenario) == loops.PYTHON
+    assert loops.implementation(scenario) == loops.PYTHON
     lines = capsys.readouterr().err.strip().splitlines()
     assert len(lines) == 1 and "running the Python controller" in lines[0]

@@ -33,7 +33,8 @@ from fmu_ctrl.export.controller_fmu import export_controller
 from fmu_ctrl.fmu.plant import open_plant
 from fmu_ctrl.scenario.scenario import load_scenario
 from fmu_ctrl.sim.continuous import ClosedLoop
-from fmu_ctrl.sim.continuous_compiled import CompiledClosedLoop, NpidLaw, closed_loop
+from fmu_ctrl.sim.continuous_compiled import CompiledClosedLoop, NpidLaw
+from fmu_ctrl.sim.loops import closed_loop
 from fmu_ctrl.sim.master import build_controller, simulate
 
 TOLERANCE = 1e-12

@@ -252,7 +252,7 @@ def test_a_message_of_the_wrong_shape_or_type_is_malformed(payload, reason):
 
 
 def test_a_result_crosses_the_pipe_as_data():
-    from fmu_ctrl.fmu.preflight import FmuIdentity
+    from fmu_ctrl.fmu.identity import FmuIdentity
     from fmu_ctrl.sim.recording import SimulationResult, rows_to_array
 
     result = SimulationResult(

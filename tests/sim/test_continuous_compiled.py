@@ -10,9 +10,10 @@ from helpers import ROOT
 from fmu_ctrl.exceptions import BuildError
 from fmu_ctrl.fmu.plant import open_plant
 from fmu_ctrl.scenario.scenario import load_scenario
-from fmu_ctrl.sim import sampled_compiled
+from fmu_ctrl.sim import loops
 from fmu_ctrl.sim.continuous import ClosedLoop
-from fmu_ctrl.sim.continuous_compiled import CompiledClosedLoop, closed_loop
+from fmu_ctrl.sim.continuous_compiled import CompiledClosedLoop
+from fmu_ctrl.sim.loops import closed_loop
 from fmu_ctrl.sim.master import build_controller, simulate
 
 TOLERANCE = 1e-12
@@ -98,8 +99,8 @@ def test_auto_falls_back_without_a_compiler_and_compiled_refuses(tmp_path, monke
     def no_compiler():
         raise BuildError("no C compiler found")
 
-    monkeypatch.setattr(sampled_compiled, "compiler_available", lambda: False)
-    monkeypatch.setattr(sampled_compiled, "library_path", no_compiler)
+    monkeypatch.setattr(loops, "compiler_available", lambda: False)
+    monkeypatch.setattr(loops, "library_path", no_compiler)
     auto = load_scenario(scenario_file(tmp_path, "paper.json"))
     insist = load_scenario(
         scenario_file(tmp_path, "paper.json", controller_implementation="compiled")

@@ -24,10 +24,9 @@ FMU steps is bounded by ``limits.max_fmu_steps`` (``--max-fmu-steps``).
 import math
 from dataclasses import replace
 
-from fmu_ctrl.controllers.deployment import deployment_column_names
-from fmu_ctrl.controllers.sign_switching import switching_column_names
 from fmu_ctrl.exceptions import ScenarioError
 from fmu_ctrl.scenario.scenario import CO_SIMULATION, ControllerConfig, Scenario, archive_limits
+from fmu_ctrl.sim.recording import ColumnLayout, extra_columns
 
 #: Bytes one results value costs while a run is written: a Python float in a
 #: list (8 + 24), its array copy (8) and its CSV text (up to 25).
@@ -57,12 +56,13 @@ def output_rows(stop_time: float, interval: float) -> float:
 
 
 def result_columns(scenario: Scenario) -> int:
-    """Return the number of results columns (see :func:`fmu_ctrl.sim.master.column_names`)."""
-    per_joint = 11 if scenario.plant.torques else 10
-    n, controller = scenario.joints, scenario.controller
-    extra = len(switching_column_names(n)) if controller.switching is not None else 0
-    extra += len(deployment_column_names(n)) if controller.deployment is not None else 0
-    return 1 + per_joint * n + 5 + extra
+    """Return the number of results columns: the recording's layout, every column counted.
+
+    The layout of :mod:`fmu_ctrl.sim.recording` (``tau`` when torques are mapped,
+    the controller's and the deployment layer's columns, ``output.plant_variables``).
+    """
+    extra = extra_columns(scenario)
+    return len(ColumnLayout(scenario.joints, bool(scenario.plant.torques), extra).names)
 
 
 def continuous_states(scenario: Scenario) -> int:
