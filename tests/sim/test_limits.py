@@ -5,6 +5,7 @@ scenario it is given, after any overrides; ``fmu-ctrl validate`` and a sweep cal
 the same step, so all three refuse the same scenarios with the same line.
 """
 
+import dataclasses
 import json
 import os
 from pathlib import Path
@@ -86,3 +87,38 @@ def test_raised_limits_and_a_shorter_stop_time_admit_the_run() -> None:
     assert short.simulation.stop_time == 1.0
     with pytest.raises(ScenarioError, match=r": --stop-time: the run needs"):
         ready_to_run(load_scenario(ROOT / "scenarios" / "paper.json"), stop_time=1e13)
+
+
+def test_the_memory_estimate_counts_every_recorded_column() -> None:
+    """Columns from the recording's layout: ``output.plant_variables`` and tau count too."""
+    from fmu_ctrl.sim.limits import result_columns
+    from fmu_ctrl.sim.recording import ColumnLayout, extra_columns
+
+    paper = load_scenario(ROOT / "scenarios" / "paper.json")
+    recorded = fmu_ctrl.load_scenario(
+        ROOT / "scenarios" / "paper.json", overrides={"output.plant_variables": ["m1", "m2"]}
+    )
+    assert result_columns(recorded) == result_columns(paper) + 2
+    for scenario in (paper, recorded, load_scenario(ROOT / "scenarios" / "deployed.json")):
+        layout = ColumnLayout(
+            scenario.joints, bool(scenario.plant.torques), extra_columns(scenario)
+        )
+        assert result_columns(scenario) == len(layout.names)
+
+
+def test_every_loop_words_a_limit_from_the_one_table() -> None:
+    from fmu_ctrl.compiled.controller import U_EXCEEDED
+    from fmu_ctrl.scenario.scenario import Limits
+    from fmu_ctrl.sim.recording import command_violation
+    from fmu_ctrl.sim.sampled_compiled import violation
+    from fmu_ctrl.sim.status import LIMIT_MESSAGES
+
+    limits = Limits(max_abs_u=7.0, max_zeta=3.0)
+    paper = load_scenario(ROOT / "scenarios" / "paper.json")
+    paper = dataclasses.replace(
+        paper, simulation=dataclasses.replace(paper.simulation, limits=limits)
+    )
+    expected = LIMIT_MESSAGES["max_abs_u"].format(7.0)
+    assert command_violation([8.0], [0.0], limits) == violation(U_EXCEEDED, paper) == expected
+    assert command_violation([0.0], [4.0], limits) == violation(0, paper)
+    assert violation(0, paper) == LIMIT_MESSAGES["max_zeta"].format(3.0)
