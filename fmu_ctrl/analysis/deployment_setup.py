@@ -5,9 +5,9 @@ this module computes it, ``gain_guard_margin * K_max(h)`` with K_max(h) the
 upper edge of the sampled loop's stable gains at the smallest inertia of the
 design, with the one-sample computation delay when ``simulation.one_sample_delay``
 is on: the value ``fmu-ctrl check-gains`` prints, and builds the layer the
-sampled loop steps.  It is found by the numpy twin of the review's scan
+sampled loop steps.  It is found by the one sampled scan, the review's too
 (:func:`fmu_ctrl.analysis.gain_window.sampled_stable_gains`, held to python-control's
-:func:`fmu_ctrl.review.stability.sampled_stable_gains` by ``tests/analysis/test_gain_window.py``),
+:func:`fmu_ctrl.review.stability.sampled_stable` by ``tests/analysis/test_gain_window.py``),
 so a deployed run does not import python-control (``scipy.signal`` and
 ``scipy.stats`` with it: longer than the run itself).
 """
@@ -16,13 +16,13 @@ import math
 from functools import cache
 
 from fmu_ctrl.analysis.gain_window import sampled_stable_gains
+from fmu_ctrl.analysis.gains import linked_gains
+from fmu_ctrl.analysis.scenario_design import scenario_inertia_range
 from fmu_ctrl.controllers.deployment import DeployedController, enforced_gain_bound
 from fmu_ctrl.controllers.nussbaum_pid import NussbaumPID
 from fmu_ctrl.controllers.sign_switching import SignSwitchingPID
 from fmu_ctrl.controllers.switching_deployment import DeployedSwitchingPID
 from fmu_ctrl.exceptions import SimulationError
-from fmu_ctrl.review.design import scenario_inertia_range
-from fmu_ctrl.review.stability import linked_gains
 from fmu_ctrl.scenario.scenario import Scenario
 
 

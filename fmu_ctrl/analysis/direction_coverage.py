@@ -21,7 +21,7 @@ controller covers kappa when some D it can reach does that:
 * ``computed_torque`` is given kappa and inverts it: every invertible kappa.
 
 Nothing here reads a scenario: the design review
-(:mod:`fmu_ctrl.review.design`) hands in kappa, the controller type and the
+(:mod:`fmu_ctrl.review.gains_request`) hands in kappa, the controller type and the
 told signs.
 """
 

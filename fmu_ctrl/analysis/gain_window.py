@@ -9,21 +9,22 @@ every ``simulate`` computes the same window here from the loop's closed forms
 - Continuous loop: the characteristic polynomial ``m s^3 + K s^2 + a1 K s + a0 K``
   is Hurwitz iff ``a1, a0 > 0`` and ``K > m a0 / a1`` (Routh), for every K above
   that bound: K_min is the bound at m+, and there is no K_max.  Unlike the scan
-  of :func:`fmu_ctrl.review.stability.stable_gains` the closed form has no scan range
+  of :func:`fmu_ctrl.analysis.gains.stable_gains` the closed form has no scan range
   (1e-9 to 1e12) and no bisection tolerance.
 - Sampled loop: the ZOH-discretised plant and the forward-Euler integral as the
   master runs them (:func:`fmu_ctrl.review.stability.sampled_closed_loop`), with or
   without the one-sample computation delay, written out as one 3 x 3 (4 x 4
   with the delay) matrix per gain whose eigenvalues numpy computes for the
-  whole gain grid at once; the edges are bisected by the same
-  :func:`fmu_ctrl.review.stability.stable_gains` as the review's.
+  whole gain grid at once; the edges are bisected by
+  :func:`fmu_ctrl.analysis.gains.stable_gains`.  This is the one sampled window:
+  the design review takes it too.
 """
 
 import math
 
 import numpy as np
 
-from fmu_ctrl.review.stability import GainWindow, PIDGains, StableGains, stable_gains, window_over
+from fmu_ctrl.analysis.gains import GainWindow, PIDGains, StableGains, stable_gains, window_over
 
 
 def continuous_window(inertia_range: tuple[float, float], gains: PIDGains) -> GainWindow:
@@ -85,8 +86,9 @@ def sampled_stable_gains(
 ) -> StableGains:
     """Return the gains K for which the sampled loop of inertia m has spectral radius < 1.
 
-    The numpy twin of :func:`fmu_ctrl.review.stability.sampled_stable_gains`: the
-    whole gain grid's eigenvalues in one call, then the same bisection.
+    The whole gain grid's eigenvalues in one call, then the bisection of
+    :func:`~fmu_ctrl.analysis.gains.stable_gains`; the tests hold it to python-control's
+    closed loop (:func:`fmu_ctrl.review.stability.sampled_stable`).
     """
 
     def stable(k: np.ndarray) -> np.ndarray:

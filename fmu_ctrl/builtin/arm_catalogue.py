@@ -1,7 +1,7 @@
 """The catalogue of built-in arms: each arm described once.
 
 An :class:`ArmModel` holds what both the build (:mod:`fmu_ctrl.builtin.build`, via
-:mod:`fmu_ctrl.builtin.codegen`) and the design review (:mod:`fmu_ctrl.review.design`) need:
+:mod:`fmu_ctrl.builtin.codegen`) and the design (:mod:`fmu_ctrl.analysis.scenario_design`) need:
 identifier, GUID, the C file of its equations, and the default link
 parameters, which are the FMU's parameter start values.  :meth:`ArmModel.mass_matrix`
 computes M(q) of the planar n-link arm from those parameters, so the review's

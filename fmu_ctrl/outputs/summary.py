@@ -13,6 +13,7 @@ from importlib.metadata import PackageNotFoundError, version
 from typing import Any
 
 from fmu_ctrl import __version__
+from fmu_ctrl.analysis.scenario_design import scenario_gain_bounds
 from fmu_ctrl.exceptions import FmuCtrlError
 from fmu_ctrl.outputs.metrics import (
     gain_window_fractions,
@@ -20,7 +21,6 @@ from fmu_ctrl.outputs.metrics import (
     tracking_metrics,
     tracking_verdict,
 )
-from fmu_ctrl.review.design import scenario_gain_bounds
 from fmu_ctrl.scenario.scenario import CO_SIMULATION, Scenario
 from fmu_ctrl.sim.recording import SimulationResult
 

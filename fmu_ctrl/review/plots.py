@@ -11,7 +11,8 @@ import numpy as np  # noqa: E402
 from matplotlib.axes import Axes  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
-from fmu_ctrl.review.stability import GainReview, PoleLocus  # noqa: E402
+from fmu_ctrl.review.gain_review import GainReview  # noqa: E402
+from fmu_ctrl.review.stability import PoleLocus  # noqa: E402
 
 FIGURE_SIZE = (7.0, 4.0)
 DPI = 110

@@ -35,7 +35,7 @@ from fmu_ctrl.exceptions import FmuCtrlError
 from fmu_ctrl.scenario.scenario import Scenario, SimulationConfig
 
 if TYPE_CHECKING:
-    from fmu_ctrl.review.stability import GainReview
+    from fmu_ctrl.review.gain_review import GainReview
     from fmu_ctrl.sim.recording import SimulationResult
 
 #: Seconds of the scenario the check runs (or its stop time, if shorter).
@@ -327,6 +327,6 @@ def gain_trace_verdict(
 
 def with_sampled_run(review: GainReview, run: SampledRun) -> GainReview:
     """Return `review` with the sampled-window check appended."""
-    from fmu_ctrl.review.stability import Check
+    from fmu_ctrl.analysis.gains import Check
 
     return replace(review, checks=(*review.checks, Check("sampled_run_within_window", run.passed)))

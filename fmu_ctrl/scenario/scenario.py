@@ -11,7 +11,6 @@ Every failure raises :class:`~fmu_ctrl.exceptions.ScenarioError` naming the
 file and the field.
 """
 
-import hashlib
 import json
 import math
 import re
@@ -41,7 +40,7 @@ from fmu_ctrl.scenario.baseline_config import (
     controller_type,
 )
 from fmu_ctrl.scenario.deployment_config import deployment_from_document, deployment_problem
-from fmu_ctrl.scenario.strict_json import json_path, read_scenario_document
+from fmu_ctrl.scenario.strict_json import canonical_sha256, json_path, read_scenario_document
 from fmu_ctrl.scenario.switching_config import (
     SwitchingConfig,
     check_switching,
@@ -606,9 +605,7 @@ def content_hash(document: dict[str, Any]) -> str:
 
     A top-level ``"$schema"`` (the editor's pointer to the schema) is not content.
     """
-    document = {k: v for k, v in document.items() if k != SCHEMA_KEY}
-    canonical = json.dumps(document, sort_keys=True, separators=(",", ":"), ensure_ascii=True)
-    return hashlib.sha256(canonical.encode("ascii")).hexdigest()
+    return canonical_sha256({k: v for k, v in document.items() if k != SCHEMA_KEY})
 
 
 def joint_names(prefix: str, joints: int) -> list[str]:

@@ -8,6 +8,7 @@ that keep those cases as markers and refuses the first one with a
 (:func:`json_path`: ``a.b[2].c``).
 """
 
+import hashlib
 import json
 import math
 import sys
@@ -203,3 +204,13 @@ def json_path(parts: Any) -> str:
     for part in parts:
         text += f"[{part}]" if isinstance(part, int) else (f".{part}" if text else str(part))
     return text
+
+
+def canonical_sha256(document: Any) -> str:
+    """Return the sha256 of a JSON document's canonical text (keys sorted, no spaces, ASCII).
+
+    The one content hash of a JSON document: a scenario's ``content_hash`` and the
+    inputs of a design review without a scenario.
+    """
+    canonical = json.dumps(document, sort_keys=True, separators=(",", ":"), ensure_ascii=True)
+    return hashlib.sha256(canonical.encode("ascii")).hexdigest()

@@ -43,7 +43,7 @@ WORKER_PRELOAD = [
     "fmu_ctrl.sweep.tether", "fmu_ctrl.sweep.worker", "fmu_ctrl.sim.master",
     "fmu_ctrl.outputs.metrics", "fmu_ctrl.isolation.child", "fmu_ctrl.fmu.plant",
     "fmu_ctrl.analysis.deployment_setup",
-    "fmpy.model_description", "lxml.etree", "scipy.integrate", "control",
+    "fmpy.model_description", "lxml.etree", "scipy.integrate",
 ]  # fmt: skip
 
 

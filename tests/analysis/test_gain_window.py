@@ -1,12 +1,13 @@
-"""The summary's numpy gain window against the design review's python-control one."""
+"""The numpy gain window (summary.json's and the review's) against python-control's loops."""
 
 import math
 
 import pytest
 
 from fmu_ctrl.analysis.gain_window import continuous_window, sampled_window
-from fmu_ctrl.review.design import builtin_inertia_range
-from fmu_ctrl.review.stability import PIDGains, gain_window, linked_gains
+from fmu_ctrl.analysis.gains import PIDGains, linked_gains, stable_gains, window_over
+from fmu_ctrl.analysis.scenario_design import builtin_inertia_range
+from fmu_ctrl.review.stability import gain_window, sampled_plant, sampled_stable
 
 PAPER_INERTIA = builtin_inertia_range({})
 
@@ -51,6 +52,14 @@ def test_continuous_window_is_python_controls(gains, inertia):
     ids=["1ms", "1ms-delay", "100ms", "500ms-empty", "negative-kp"],
 )
 def test_sampled_window_is_python_controls(gains, inertia, period, delay, empty):
+    """The eigenvalues of the written-out loop matrices against python-control's closed loop."""
+
+    def control_stable_gains(inertia: float):
+        plant = sampled_plant(inertia, period)
+        return stable_gains(lambda k: sampled_stable(plant, gains, k, delay))
+
     ours = sampled_window(inertia, gains, period, delay)
-    same_window(ours, gain_window(inertia, gains, period, delay))
+    theirs = window_over(control_stable_gains(inertia[1]), control_stable_gains(inertia[0]))
+    same_window(ours, theirs)
+    assert gain_window(inertia, gains, period, delay) == ours  # the review takes this one
     assert ours.empty is empty

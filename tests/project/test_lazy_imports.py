@@ -14,20 +14,19 @@ ROOT = Path(__file__).resolve().parents[2]
 CHECK = """
 import sys
 from fmu_ctrl.cli.main import main
-import fmu_ctrl.outputs.write, fmu_ctrl.review.design, fmu_ctrl.review.stability
+import fmu_ctrl.outputs.write, fmu_ctrl.analysis.scenario_design, fmu_ctrl.analysis.deployment_setup
 code = main(["validate", "scenarios/paper.json"])
-heavy = [m for m in ("matplotlib", "scipy.signal", "scipy.stats") if m in sys.modules]
+heavy = [m for m in ("control", "matplotlib", "scipy.signal", "scipy.stats") if m in sys.modules]
 assert code == 0 and not heavy, (code, heavy)
-from fmu_ctrl.review.stability import linked_gains, gain_window
-window = gain_window((0.5, 2.0), linked_gains(0.5, 0.1))  # first use loads python-control
+from fmu_ctrl.analysis.gains import linked_gains
+from fmu_ctrl.review.stability import gain_window  # the design review: python-control
+window = gain_window((0.5, 2.0), linked_gains(0.5, 0.1))
 assert "scipy.signal" in sys.modules and window.k_min > 0, window
 """
 
-#: python-control's own modules and what it pulls in (``control`` itself may be
-#: in sys.modules as the unexecuted lazy stand-in of fmu_ctrl/process/lazy_import.py),
-#: and matplotlib, which only the figure worker loads.
-NOT_IN_SIMULATE = ("control.statesp", "control.xferfcn", "scipy.signal", "scipy.stats",
-                   "matplotlib")  # fmt: skip
+#: python-control and what it pulls in, and matplotlib, which only the figure worker loads.
+NOT_IN_SIMULATE = ("control", "control.statesp", "control.xferfcn", "scipy.signal",
+                   "scipy.stats", "matplotlib")  # fmt: skip
 
 SIMULATE = """
 import json, os, sys

@@ -162,7 +162,7 @@ def test_the_one_sample_delay_halves_k_max_and_fails_the_paper_at_1_ms(tmp_path,
 
 
 def test_one_sample_delay_flag_is_the_scenario_key():
-    from fmu_ctrl.review.design import design_request
+    from fmu_ctrl.review.gains_request import design_request
 
     flagged = design_request(PAPER, period=1e-3, delay=True)
     plain = design_request(PAPER, period=1e-3)

@@ -5,25 +5,22 @@ import math
 import numpy as np
 import pytest
 
+from fmu_ctrl.analysis.gain_window import sampled_stable_gains
+from fmu_ctrl.analysis.gains import PIDGains, linked_gains, routh_min_gain, stable_gains
+from fmu_ctrl.analysis.scenario_design import builtin_inertia_range
 from fmu_ctrl.exceptions import InputError
 from fmu_ctrl.outputs.metrics import gain_window_fractions
-from fmu_ctrl.review.design import builtin_inertia_range
+from fmu_ctrl.review.gain_review import review_gains
 from fmu_ctrl.review.stability import (
-    PIDGains,
     closed_loop,
     continuous_stable,
     continuous_stable_gains,
     error_polynomial_review,
     gain_window,
-    linked_gains,
     locus_stability,
     open_loop,
-    review_gains,
-    routh_min_gain,
     sampled_closed_loop,
     sampled_plant,
-    sampled_stable_gains,
-    stable_gains,
     step_review,
 )
 
@@ -246,7 +243,7 @@ def test_the_arm_catalogue_mass_matrix_of_a_straight_three_link_arm():
 
 
 def test_check_gains_reviews_every_built_in_arm():
-    from fmu_ctrl.review.design import builtin_inertia_range
+    from fmu_ctrl.analysis.scenario_design import builtin_inertia_range
 
     low, high = builtin_inertia_range({}, "ThreeLinkArm")
     assert 0 < low < high
