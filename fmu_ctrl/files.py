@@ -28,6 +28,7 @@ and a file that cannot be read (``/proc/self/mem``) is one line too.
 """
 
 import errno
+import hashlib
 import os
 import stat
 import tempfile
@@ -164,6 +165,29 @@ def read_regular_file(path: Path, limit: int, follow_links: bool = True) -> byte
     if len(data) > limit:
         raise FileRefused(path, f"larger than {size_text(limit)}")
     return data
+
+
+def file_sha256(path: Path, follow_links: bool = True) -> str | None:
+    """Return the hex sha256 of the regular file `path`, None when it is not one or unreadable.
+
+    The one file hash: an FMU's content hash, a sweep's FMU check, the output
+    manifest (which follows no link: ``follow_links=False``).  Opened without
+    blocking, so a FIFO is refused rather than waited on.
+    """
+    flags = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_CLOEXEC", 0)
+    if not follow_links:
+        flags |= getattr(os, "O_NOFOLLOW", 0)
+    try:
+        fd = os.open(path, flags)
+    except OSError:
+        return None
+    with os.fdopen(fd, "rb") as handle:
+        if not stat.S_ISREG(os.fstat(fd).st_mode):
+            return None
+        try:
+            return hashlib.file_digest(handle, "sha256").hexdigest()
+        except OSError:
+            return None
 
 
 def size_text(size: int) -> str:

@@ -149,7 +149,7 @@ ARMS: dict[str, ArmModel] = {
     "TwoLinkArm": ArmModel(
         identifier="TwoLinkArm",
         guid="{f9e71f36-4ac6-4073-813e-a0090be0a26e}",
-        equations=("model.c", "model.h", *JOINT_SOURCES),
+        equations=("two_link_arm.c", "two_link_arm.h", *JOINT_SOURCES),
         masses=(5.0, 2.0),
         lengths=(1.0, 0.75),
         centres=(0.5, 0.375),

@@ -11,7 +11,6 @@ mapping checks (:func:`variable_by_name`; the interface from
 """
 
 import difflib
-import hashlib
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -20,6 +19,7 @@ from fmpy import read_model_description
 from fmpy.model_description import ModelDescription, ScalarVariable, Unit
 
 from fmu_ctrl.exceptions import FmuError
+from fmu_ctrl.files import file_sha256
 from fmu_ctrl.fmu.archive import ArchiveFacts, check_fmu_archive
 from fmu_ctrl.fmu.identity import FmuIdentity, offered_interfaces
 from fmu_ctrl.fmu.interface import FmuInterface, FmuUnit, FmuVariable
@@ -47,15 +47,6 @@ def plant_fmu_path(config: PlantConfig) -> Path:
             raise FmuError(f"no built-in model {model!r} (built-in: {', '.join(BUILTIN_MODELS)})")
         return builtin_plant_fmu(model, config.fmi_version)
     return Path(config.fmu)
-
-
-def file_sha256(path: Path) -> str:
-    """Return the hex sha256 of a file."""
-    digest = hashlib.sha256()
-    with path.open("rb") as handle:
-        for block in iter(lambda: handle.read(1 << 20), b""):
-            digest.update(block)
-    return digest.hexdigest()
 
 
 def model_description_of(path: Path) -> ModelDescription:
@@ -146,7 +137,10 @@ def identity_of(path: Path, description: ModelDescription) -> FmuIdentity:
     has = {MODEL_EXCHANGE: description.modelExchange, CO_SIMULATION: description.coSimulation}
     units = declared_units(description)
     inputs = tuple((v.name, units(v)) for v in description.modelVariables if v.causality == "input")
-    return FmuIdentity(str(path), description.modelName, description.guid, file_sha256(path),
+    digest = file_sha256(path)
+    if digest is None:  # the archive check read it a moment ago
+        raise FmuError(f"{path}: not a regular file that can be read")
+    return FmuIdentity(str(path), description.modelName, description.guid, digest,
                        offered=offered_interfaces(has), input_units=inputs)  # fmt: skip
 
 

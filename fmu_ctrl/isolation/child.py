@@ -362,7 +362,7 @@ def error_message(exc: Exception) -> tuple[bool, str]:
     if isinstance(exc, FmuCtrlError):
         return (isinstance(exc, InputError), str(exc))
     # A bug or a loader failure: one line, not a traceback.
-    return (False, one_line(f"{type(exc).__name__}: {exc}"))
+    return (False, escaped_line(f"{type(exc).__name__}: {exc}"))
 
 
 def time_reporter(sender: multiprocessing.connection.Connection) -> Callable[[float], None]:
@@ -415,7 +415,7 @@ def flush_c_streams() -> None:
         pass
 
 
-def one_line(text: str) -> str:
+def escaped_line(text: str) -> str:
     """Return `text` on one line (newlines and other control characters escaped)."""
     from fmu_ctrl.outputs.echo import quote_text
 

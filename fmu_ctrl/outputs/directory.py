@@ -24,14 +24,12 @@ Three promises (docs/reliability.md, "The output directory"):
 
 import errno
 import fcntl
-import hashlib
 import json
 import os
-import stat
 from pathlib import Path
 
 from fmu_ctrl.exceptions import FmuCtrlError, InputError
-from fmu_ctrl.files import read_regular_file, replace_file
+from fmu_ctrl.files import file_sha256, read_regular_file, replace_file
 
 LOCK_NAME = ".fmu-ctrl.lock"
 MANIFEST_NAME = ".fmu-ctrl-manifest.json"
@@ -205,7 +203,7 @@ class OutputDirectory:
     def wrote(self, name: str, previous: dict[str, frozenset[str]] | None = None) -> bool:
         """Whether `name` is a regular file whose content the manifest shows fmu-ctrl wrote."""
         recorded = (self.previous_files() if previous is None else previous).get(name, ())
-        return bool(recorded) and file_sha256(self.path / name) in recorded
+        return bool(recorded) and file_sha256(self.path / name, follow_links=False) in recorded
 
     def refuse_foreign(self, names: tuple[str, ...] | list[str]) -> None:
         """Refuse the folder when a file of one of `names` is there that fmu-ctrl did not write.
@@ -246,19 +244,3 @@ class OutputDirectory:
     def write_manifest(self, files: dict[str, str | list[str] | None]) -> None:
         """Write the manifest listing `files` (see :meth:`record`)."""
         atomic_write_bytes(self.path / MANIFEST_NAME, self.record(files))
-
-
-def file_sha256(path: Path) -> str | None:
-    """Return the sha256 of the regular file `path` (no link followed), or None."""
-    flags = os.O_RDONLY | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_NONBLOCK", 0)
-    try:
-        fd = os.open(path, flags | getattr(os, "O_CLOEXEC", 0))
-    except OSError:
-        return None
-    with os.fdopen(fd, "rb") as handle:
-        if not stat.S_ISREG(os.fstat(fd).st_mode):
-            return None
-        try:
-            return hashlib.file_digest(handle, "sha256").hexdigest()
-        except OSError:
-            return None

@@ -18,12 +18,12 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from fmu_ctrl.files import file_sha256
 from fmu_ctrl.fmu.units import command_unit_label
 from fmu_ctrl.outputs.directory import (
     OutputDirectory,
     OutputWriteError,
     atomic_write_bytes,
-    file_sha256,
     os_reason,
 )
 from fmu_ctrl.outputs.summary import summary_document
@@ -225,7 +225,7 @@ def files_written(
             atomic_write_bytes(path, payload)
         else:
             write(path)
-            files[name] = file_sha256(path)
+            files[name] = file_sha256(path, follow_links=False)
         yield path
     if "summary.json" not in writers:
         directory.write_manifest(files)

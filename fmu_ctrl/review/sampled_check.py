@@ -47,7 +47,7 @@ RECORD_SPACING = 1e-3
 
 
 @dataclass(frozen=True)
-class SampledRun:
+class SampledCheck:
     """What running the scenario sampled showed about K(t) against the window.
 
     Attributes
@@ -179,7 +179,7 @@ def check_sampled_window(
     gains: tuple[float, float] | None,
     duration: float = DEFAULT_CHECK_DURATION,
     delay: bool = False,
-) -> SampledRun:
+) -> SampledCheck:
     """Run the scenario sampled at `period` and judge its K(t) against `window`.
 
     Parameters
@@ -200,7 +200,7 @@ def check_sampled_window(
 
     Returns
     -------
-    SampledRun
+    SampledCheck
     """
     if scenario is None:
         return unchecked(period, duration, window, "only gains given, no scenario to run")
@@ -212,7 +212,7 @@ def check_sampled_window(
     if k_min is None or k_max is None or not k_min < k_max:
         # Decided without a run: no K(t) can stay in an empty window.
         why = "the window [K_min, K_max(h)] is empty: no K(t) can stay in it (not run)"
-        return SampledRun(period, duration, window, why, guard_margin=margin)
+        return SampledCheck(period, duration, window, why, guard_margin=margin)
     try:
         result = run_scenario(sampled_check_scenario(scenario, period, duration, gains, delay))
     except FmuCtrlError as exc:
@@ -228,9 +228,9 @@ def unchecked(
     window: tuple[float | None, float | None],
     reason: str,
     margin: float | None = None,
-) -> SampledRun:
+) -> SampledCheck:
     """Return a failed check that could not run, saying why."""
-    return SampledRun(period, duration, window, reason, not_checked=True, guard_margin=margin)
+    return SampledCheck(period, duration, window, reason, not_checked=True, guard_margin=margin)
 
 
 def judged_run(
@@ -239,7 +239,7 @@ def judged_run(
     duration: float,
     window: tuple[float | None, float | None],
     margin: float | None,
-) -> SampledRun:
+) -> SampledCheck:
     """Return the verdict on a finished run's ``K_eff`` and ``N`` columns."""
     data = result.data
     # With the deployment layer on, K_applied is the gain the loop gets (K_eff is the law's).
@@ -250,7 +250,7 @@ def judged_run(
     if result.status != "ok":
         ended = f"the sampled run {result.status} at t = {result.end_time:.6g} s: "
         failure = ended + (result.message or "no message") + (f"; {failure}" if failure else "")
-    return SampledRun(
+    return SampledCheck(
         period,
         duration,
         window,
@@ -281,7 +281,7 @@ def gain_trace_verdict(
     -------
     dict
         ``failure`` ("" when K stays in the window) and the fields of
-        :class:`SampledRun` that describe the trace.
+        :class:`SampledCheck` that describe the trace.
     """
     k_min, k_max = window
     verdict: dict = {"failure": "", "sign_changes": 0, "search_end": None}
@@ -325,7 +325,7 @@ def gain_trace_verdict(
     return verdict
 
 
-def with_sampled_run(review: GainReview, run: SampledRun) -> GainReview:
+def with_sampled_run(review: GainReview, run: SampledCheck) -> GainReview:
     """Return `review` with the sampled-window check appended."""
     from fmu_ctrl.analysis.gains import Check
 

@@ -17,6 +17,7 @@ import numpy as np
 
 from fmu_ctrl.controllers.baselines import ComputedTorque, KnownSignPID, PlanarArm, uniform_sign
 from fmu_ctrl.exceptions import ScenarioError
+from fmu_ctrl.scenario.builtin_name import builtin_model_named
 
 NUSSBAUM_PID, KNOWN_SIGN_PID, COMPUTED_TORQUE = "nussbaum_pid", "known_sign_pid", "computed_torque"
 SIGN_SWITCHING_PID = "sign_switching_pid"  # fmu_ctrl.scenario.switching_config
@@ -144,7 +145,7 @@ def check_controller(document: dict[str, Any], source: str) -> None:
         check_direction(controller.get("direction"), kappa, source)
     if kind == COMPUTED_TORQUE:
         fmu = document["plant"]["fmu"]
-        if not (fmu == "builtin" or fmu.startswith("builtin:")):
+        if builtin_model_named(fmu) is None:
             raise ScenarioError(
                 source, "controller.type", "computed_torque needs the nominal model of a "
                 "built-in arm; a vendor FMU has none",

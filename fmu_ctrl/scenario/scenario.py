@@ -40,6 +40,10 @@ from fmu_ctrl.scenario.baseline_config import (
     controller_type,
 )
 from fmu_ctrl.scenario.deployment_config import deployment_from_document, deployment_problem
+from fmu_ctrl.scenario.builtin_name import (
+    BUILTIN_PLANT,
+    builtin_model_named,
+)
 from fmu_ctrl.scenario.strict_json import canonical_sha256, json_path, read_scenario_document
 from fmu_ctrl.scenario.switching_config import (
     SwitchingConfig,
@@ -47,8 +51,6 @@ from fmu_ctrl.scenario.switching_config import (
     switching_from_document,
 )
 
-BUILTIN_PLANT = "builtin"
-BUILTIN_DEFAULT_MODEL = "TwoLinkArm"
 #: ``output.tracking_tolerance`` unless given [rad]: the bound of ``tracks`` in summary.json.
 DEFAULT_TRACKING_TOLERANCE = 0.1
 MODEL_EXCHANGE, CO_SIMULATION = "model_exchange", "co_simulation"
@@ -139,8 +141,7 @@ class PlantConfig:
     @property
     def builtin_model(self) -> str | None:
         """Model name of a built-in plant, or None for an FMU file."""
-        prefix = f"{BUILTIN_PLANT}:"
-        return self.fmu[len(prefix) :] if self.fmu.startswith(prefix) else None
+        return builtin_model_named(self.fmu)
 
 
 @dataclass(frozen=True)
@@ -462,9 +463,10 @@ def check_cross_fields(document: dict[str, Any], source: str, path: Path) -> Non
             source, "design.inertia_range", "must be [m_min, m_max], m_min <= m_max"
         )
     fmu = plant["fmu"]
-    if fmu.startswith(f"{BUILTIN_PLANT}:") and not fmu[len(BUILTIN_PLANT) + 1 :]:
+    model = builtin_model_named(fmu)
+    if model == "":
         raise ScenarioError(source, "plant.fmu", "name the model: builtin:<Model>")
-    is_builtin = fmu == BUILTIN_PLANT or fmu.startswith(f"{BUILTIN_PLANT}:")
+    is_builtin = model is not None
     if not is_builtin and not resolve_relative(path, fmu).is_file():
         raise ScenarioError(source, "plant.fmu", f"no such FMU file: {fmu}")
     if not is_builtin and "fmi_version" in plant:
@@ -531,7 +533,7 @@ def check_deployment(document: dict[str, Any], source: str) -> None:
             "controller.deployment.zeta_dead_zone: give one of the two",
         )  # fmt: skip
     fmu = document["plant"]["fmu"]
-    builtin = fmu == BUILTIN_PLANT or fmu.startswith(f"{BUILTIN_PLANT}:")
+    builtin = builtin_model_named(fmu) is not None
     problem = deployment_problem(
         block,
         len(document["reference"]["joints"]),
@@ -627,10 +629,9 @@ def plant_from_document(plant: dict[str, Any], joints: int, path: Path) -> Plant
     for i, row in enumerate(plant.get("kappa", [])):
         for j, value in enumerate(row):
             parameters[f"kappa[{i + 1},{j + 1}]"] = float(value)
-    fmu = plant["fmu"]
-    if fmu == BUILTIN_PLANT:
-        fmu = f"{BUILTIN_PLANT}:{BUILTIN_DEFAULT_MODEL}"
-    builtin = fmu.startswith(f"{BUILTIN_PLANT}:")
+    model = builtin_model_named(plant["fmu"])
+    builtin = model is not None
+    fmu = f"{BUILTIN_PLANT}:{model}" if builtin else plant["fmu"]
     estimator = plant.get("velocity_estimator")
     default_velocities = [] if estimator else joint_names("qd", joints)
     return PlantConfig(

@@ -21,7 +21,7 @@ from fmu_ctrl.controllers.nussbaum_pid import NussbaumPID
 from fmu_ctrl.controllers.reference import SinusoidReference
 from fmu_ctrl.controllers.sign_switching import SignSwitchingPID, first_switch_time
 from fmu_ctrl.exceptions import SimulationError
-from fmu_ctrl.fmu.guards import refuse_non_finite
+from fmu_ctrl.fmu.non_finite import refuse_non_finite
 from fmu_ctrl.fmu.plant import ModelExchangePlant
 from fmu_ctrl.scenario.scenario import Scenario, VelocityEstimator
 from fmu_ctrl.sim.recording import (

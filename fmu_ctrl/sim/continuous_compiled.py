@@ -37,7 +37,7 @@ from fmu_ctrl.controllers.nussbaum import NUSSBAUM_FUNCTIONS
 from fmu_ctrl.controllers.nussbaum_pid import NussbaumPID
 from fmu_ctrl.controllers.reference import SinusoidReference
 from fmu_ctrl.exceptions import SimulationError
-from fmu_ctrl.fmu.guards import refuse_non_finite
+from fmu_ctrl.fmu.non_finite import refuse_non_finite
 from fmu_ctrl.fmu.plant import ModelExchangePlant, PlantFMU
 from fmu_ctrl.fmu.raw_fmi import LAST_GOOD_STATUS, raw_calls_apply, raw_model_exchange_calls
 from fmu_ctrl.isolation.heartbeat import beat

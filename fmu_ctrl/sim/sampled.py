@@ -22,7 +22,7 @@ from fmu_ctrl.controllers.estimation import BackwardDifference, SampledFilteredD
 from fmu_ctrl.controllers.nussbaum_pid import NussbaumPID
 from fmu_ctrl.controllers.sign_switching import SignSwitchingPID
 from fmu_ctrl.exceptions import SimulationError
-from fmu_ctrl.fmu.guards import refuse_non_finite
+from fmu_ctrl.fmu.non_finite import refuse_non_finite
 from fmu_ctrl.fmu.plant import CoSimulationPlant, ModelExchangePlant, PlantFMU
 from fmu_ctrl.scenario.scenario import CO_SIMULATION, MODEL_EXCHANGE, Scenario, VelocityEstimator
 from fmu_ctrl.sim.recording import (

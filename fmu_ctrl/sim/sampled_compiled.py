@@ -30,7 +30,7 @@ from fmu_ctrl.compiled.controller import (
 from fmu_ctrl.compiled.switching import CompiledSwitchingPID
 from fmu_ctrl.controllers.nussbaum_pid import NussbaumPID
 from fmu_ctrl.controllers.sign_switching import SignSwitchingPID
-from fmu_ctrl.fmu.guards import refuse_non_finite
+from fmu_ctrl.fmu.non_finite import refuse_non_finite
 from fmu_ctrl.fmu.plant import CoSimulationPlant, PlantFMU
 from fmu_ctrl.fmu.raw_fmi import LAST_GOOD_STATUS, raw_calls, raw_calls_apply, step_failure
 from fmu_ctrl.isolation.heartbeat import beat

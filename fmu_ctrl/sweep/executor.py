@@ -29,7 +29,7 @@ from pathlib import Path
 
 from fmu_ctrl.exceptions import InputError
 from fmu_ctrl.process.parent_death import die_with_parent, has_ended
-from fmu_ctrl.sweep.worker import RunOutcome, RunTask, one_line, run_task
+from fmu_ctrl.sweep.worker import RunOutcome, RunTask, exception_line, run_task
 
 
 def failed_outcome(task: RunTask, message: str) -> RunOutcome:
@@ -108,7 +108,7 @@ class LocalExecutor:
                             broken = True
                             in_flight[future] = task
                         except Exception as exc:  # noqa: BLE001 - e.g. an unpicklable result
-                            yield failed_outcome(task, one_line(exc))
+                            yield failed_outcome(task, exception_line(exc))
             for task in in_flight.values():  # a worker died: each again, alone in a child
                 if task.isolate:
                     yield failed_outcome(task, "the worker process died during the run")
@@ -146,7 +146,7 @@ class DaskExecutor:
         try:
             self.client = Client(address, timeout="20s")
         except (OSError, TimeoutError, ValueError) as exc:
-            raise InputError(f"--dask {address}: cannot connect: {one_line(exc)}") from None
+            raise InputError(f"--dask {address}: cannot connect: {exception_line(exc)}") from None
         self._futures: list = []
 
     @property
@@ -177,7 +177,7 @@ class DaskExecutor:
             try:
                 yield future.result()
             except Exception as exc:  # noqa: BLE001 - e.g. KilledWorker: that run's row
-                yield failed_outcome(task, f"Dask worker: {one_line(exc)}")
+                yield failed_outcome(task, f"Dask worker: {exception_line(exc)}")
             future.release()
 
     def cancel(self) -> None:

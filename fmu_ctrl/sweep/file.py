@@ -25,9 +25,10 @@ import numpy as np
 from scipy.stats import ortho_group, qmc
 
 from fmu_ctrl.exceptions import ScenarioError
+from fmu_ctrl.files import file_sha256
+from fmu_ctrl.scenario.builtin_name import builtin_model_named
 from fmu_ctrl.scenario.overrides import apply_overrides, get_path, set_path
 from fmu_ctrl.scenario.scenario import (
-    BUILTIN_PLANT,
     DEFAULT_TRACKING_TOLERANCE,
     content_hash,
     resolve_relative,
@@ -37,7 +38,6 @@ from fmu_ctrl.scenario.scenario import (
     validate_document,
 )
 from fmu_ctrl.scenario.strict_json import read_scenario_document
-from fmu_ctrl.sweep.worker import file_digest
 
 GRID_KINDS = ("values", "linspace", "logspace")
 SAMPLED_KINDS = ("uniform", "log_uniform", "relative", "random_kappa")
@@ -214,7 +214,7 @@ def base_document(base: str | dict[str, Any], sweep_path: Path) -> dict[str, Any
     plant = document.get("plant")
     if isinstance(plant, dict) and isinstance(plant.get("fmu"), str):
         fmu = plant["fmu"]
-        if fmu != BUILTIN_PLANT and not fmu.startswith(f"{BUILTIN_PLANT}:"):
+        if builtin_model_named(fmu) is None:
             plant["fmu"] = str(resolve_relative(base_path, fmu))
     return document
 
@@ -545,6 +545,6 @@ def run_id(document: dict[str, Any]) -> str:
     """
     plant = document.get("plant", {})
     fmu = plant.get("fmu") if isinstance(plant, dict) else None
-    if isinstance(fmu, str) and fmu != BUILTIN_PLANT and not fmu.startswith(f"{BUILTIN_PLANT}:"):
-        document = {**document, "plant": {**plant, "fmu": f"sha256:{file_digest(Path(fmu))}"}}
+    if isinstance(fmu, str) and builtin_model_named(fmu) is None:
+        document = {**document, "plant": {**plant, "fmu": f"sha256:{file_sha256(Path(fmu))}"}}
     return content_hash(document)[:RUN_ID_LENGTH]

@@ -20,13 +20,15 @@ from pathlib import Path
 from typing import Any
 
 from fmu_ctrl.exceptions import FmuCtrlWarning, InputError
-from fmu_ctrl.outputs.directory import OutputDirectory, file_sha256, os_reason
+from fmu_ctrl.files import file_sha256
+from fmu_ctrl.outputs.directory import OutputDirectory, os_reason
 from fmu_ctrl.outputs.write import atomic_write_bytes
-from fmu_ctrl.scenario.scenario import BUILTIN_PLANT, scenario_from_document
+from fmu_ctrl.scenario.builtin_name import builtin_model_named
+from fmu_ctrl.scenario.scenario import scenario_from_document
 from fmu_ctrl.sweep.file import Sweep
 from fmu_ctrl.sweep.output import runs_csv, sweep_document
 from fmu_ctrl.sweep.plots import sweep_figures
-from fmu_ctrl.sweep.worker import UNFINISHED, RunOutcome, RunTask, file_digest
+from fmu_ctrl.sweep.worker import UNFINISHED, RunOutcome, RunTask
 
 JOURNAL = "runs.jsonl"
 #: The tables and figures a sweep writes beside its journal (``sweep.json`` last).
@@ -150,9 +152,9 @@ def run_tasks(sweep: Sweep, skip: set[str], isolate: bool | None, timeout: float
             continue
         fmu = run.document["plant"]["fmu"]
         sha = None
-        if fmu != BUILTIN_PLANT and not fmu.startswith(f"{BUILTIN_PLANT}:"):
+        if builtin_model_named(fmu) is None:
             if fmu not in digests:
-                digests[fmu] = file_digest(Path(fmu))
+                digests[fmu] = file_sha256(Path(fmu))
             sha = digests[fmu]
         tasks.append(RunTask(run.run_id, run.document, sha, isolate, timeout, keep,
                              sweep.tracking_tolerance))  # fmt: skip
@@ -273,7 +275,7 @@ def write_sweep_outputs(
     previous = out.previous_files()
     out.remove_previous(keep=set(payloads) | {JOURNAL})
     new = {name: hashlib.sha256(payload).hexdigest() for name, payload in payloads.items()}
-    new[JOURNAL] = file_sha256(out.path / JOURNAL)
+    new[JOURNAL] = file_sha256(out.path / JOURNAL, follow_links=False)
     both = {name: sorted(previous.get(name, frozenset()) | {digest}) for name, digest in
             new.items() if digest is not None}  # fmt: skip
     out.write_manifest(both)

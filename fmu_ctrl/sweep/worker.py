@@ -16,6 +16,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
+from fmu_ctrl.files import file_sha256
 from fmu_ctrl.scenario.scenario import OutputConfig, scenario_from_document
 
 #: Statuses that are not a finished run: such a row is not kept (``--resume`` reruns it).
@@ -80,14 +81,14 @@ def run_task(task: RunTask, fmu_bytes: bytes | None = None) -> RunOutcome:
     try:
         result, scenario = simulate_task(task, fmu_bytes)
     except Exception as exc:  # noqa: BLE001 - any failure of one run is that run's row
-        row = {"status": "failed", "end_time": 0.0, "message": one_line(exc)}
+        row = {"status": "failed", "end_time": 0.0, "message": exception_line(exc)}
         return RunOutcome(task.run_id, row, time.perf_counter() - started)
     row = result_row(result, scenario)
     kept = result if task.keep_result else None
     return RunOutcome(task.run_id, row, time.perf_counter() - started, kept)
 
 
-def one_line(exc: BaseException) -> str:
+def exception_line(exc: BaseException) -> str:
     """Return an exception as one line: its message, or its type when it has none."""
     text = " ".join(str(exc).split())
     return text or type(exc).__name__
@@ -168,11 +169,11 @@ def local_fmu(path: str, sha256: str, content: bytes | None) -> Path:
     to a per-user cache keyed by the hash, once per machine.
     """
     named = Path(path)
-    if named.is_file() and file_digest(named) == sha256:
+    if named.is_file() and file_sha256(named) == sha256:
         return named
     cache = Path(tempfile.gettempdir()) / "fmu-ctrl-sweep-fmus"
     target = cache / f"{sha256}.fmu"
-    if target.is_file() and file_digest(target) == sha256:
+    if target.is_file() and file_sha256(target) == sha256:
         return target
     if content is None or hashlib.sha256(content).hexdigest() != sha256:
         raise FileNotFoundError(f"FMU {path} is not on this worker and was not sent")
@@ -181,12 +182,6 @@ def local_fmu(path: str, sha256: str, content: bytes | None) -> Path:
     partial.write_bytes(content)
     partial.replace(target)  # atomic: another worker may write the same file
     return target
-
-
-def file_digest(path: Path) -> str:
-    """Return the hex sha256 of a file."""
-    with path.open("rb") as handle:
-        return hashlib.file_digest(handle, "sha256").hexdigest()
 
 
 def result_row(result: Any, scenario: Any) -> dict[str, Any]:

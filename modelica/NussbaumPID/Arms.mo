@@ -55,7 +55,7 @@ qdd from M qdd = rhs. Conventions: docs/theory.md section 3.2.</p>
 </html>"));
   end PartialArm;
 
-  model TwoLinkArm "Two-link arm of the paper (plant_fmu/src/model.c)"
+  model TwoLinkArm "Two-link arm of the paper (plant_fmu/src/two_link_arm.c)"
     extends PartialArm(
       final n=2,
       m={5.0, 2.0},

@@ -123,7 +123,7 @@ ever more slowly (docs/theory.md section 2.5; fmu_ctrl/nussbaum.py
     M[2, 2] := I[2];
     annotation (Documentation(info="<html>
 <p>M11 = I1 + I2 + m2 l1<sup>2</sup> + 2a, M12 = M21 = I2 + a, M22 = I2 with
-a = m2 l1 lc2 cos q2 (docs/theory.md section 3.3, plant_fmu/src/model.c).</p>
+a = m2 l1 lc2 cos q2 (docs/theory.md section 3.3, plant_fmu/src/two_link_arm.c).</p>
 </html>"));
   end twoLinkMassMatrix;
 
@@ -147,7 +147,7 @@ a = m2 l1 lc2 cos q2 (docs/theory.md section 3.3, plant_fmu/src/model.c).</p>
     annotation (Documentation(info="<html>
 <p>C = [[h qd2, h (qd1 + qd2)], [-h qd1, 0]] with h = -m2 l1 lc2 sin q2;
 G1 = (m1 lc1 + m2 l1) g cos q1 + m2 lc2 g cos(q1 + q2), G2 = m2 lc2 g cos(q1 + q2)
-(docs/theory.md section 3.3, plant_fmu/src/model.c).</p>
+(docs/theory.md section 3.3, plant_fmu/src/two_link_arm.c).</p>
 </html>"));
   end twoLinkBias;
 

@@ -10,7 +10,7 @@ loops of the project's scenarios.</p>
 <ul>
 <li><b>Arms</b>: <code>TwoLinkArm</code> and <code>ThreeLinkArm</code> (and the general
 <code>NLinkArm</code>), M(q) qdd + C(q, qd) qd + G(q) = sat(kappa u, tau_max) - b qd - fc tanh(qd/vs),
-the equations of plant_fmu/src/model.c and nlink_arm.c;</li>
+the equations of plant_fmu/src/two_link_arm.c and nlink_arm.c;</li>
 <li><b>Controllers</b>: <code>NussbaumPIDController</code>,
 u = -(k_delta + kappa_delta) N(zeta) Psi, the continuous law of fmu_ctrl/controller.py;</li>
 <li><b>Sources</b>: <code>SinusoidReference</code>, q_d = offset + amplitude cos(omega t + phase);</li>

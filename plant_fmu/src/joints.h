@@ -1,7 +1,7 @@
 /*
  * joints.h - what acts at the joints of either arm besides the rigid-body
  * dynamics: the actuator's torque limit and the joint friction.  Shared by
- * model.c and nlink_arm.c, read through the model's ModelData.
+ * two_link_arm.c and nlink_arm.c, read through the model's ModelData.
  *
  *   tau_i   = clip((kappa u)_i, -tau_max_i, tau_max_i)   (tau_max_i = 0: no limit)
  *   tau_f,i = -(b_i qd_i + fc_i tanh(qd_i / vs_i))

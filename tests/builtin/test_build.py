@@ -74,7 +74,7 @@ def test_cache_hit_does_not_rebuild(plant_copy: Path, monkeypatch: pytest.Monkey
 
 
 @pytest.mark.parametrize(
-    "changed", ["src/model.c", "src/model_api.h", "src/fmi2_co_simulation.c", "src/joints.h"]
+    "changed", ["src/two_link_arm.c", "src/model_api.h", "src/fmi2_co_simulation.c", "src/joints.h"]
 )
 def test_changed_source_triggers_rebuild(plant_copy: Path, changed: str) -> None:
     first = build.builtin_plant_fmu()
@@ -140,7 +140,7 @@ def test_concurrent_builds_compile_once(plant_copy: Path, monkeypatch: pytest.Mo
 
 
 @pytest.mark.parametrize(
-    ("model", "source"), [("TwoLinkArm", "model.c"), ("ThreeLinkArm", "nlink_arm.c")]
+    ("model", "source"), [("TwoLinkArm", "two_link_arm.c"), ("ThreeLinkArm", "nlink_arm.c")]
 )
 def test_compile_error_carries_compiler_stderr(
     plant_copy: Path, tmp_path: Path, model: str, source: str
@@ -160,7 +160,7 @@ def test_two_link_source_refuses_another_link_count(
     plant_copy: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     three_link = arm_catalogue.arm_model("ThreeLinkArm")
-    wrong = dataclasses.replace(three_link, equations=("model.c", "model.h"))
+    wrong = dataclasses.replace(three_link, equations=("two_link_arm.c", "two_link_arm.h"))
     monkeypatch.setitem(arm_catalogue.ARMS, "ThreeLinkArm", wrong)
     with pytest.raises(BuildError, match="build it with N_LINKS = 2"):
         build.build_plant(tmp_path / "arm.fmu", "ThreeLinkArm")

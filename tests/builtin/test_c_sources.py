@@ -43,7 +43,7 @@ def test_a_read_only_checkout_caches_in_the_users_cache(
 
 def test_missing_sources_are_a_build_error(tmp_path: Path) -> None:
     with pytest.raises(BuildError, match="the C sources are missing"):
-        c_sources.read_sources([tmp_path / "model.c"])
+        c_sources.read_sources([tmp_path / "two_link_arm.c"])
 
 
 def test_auto_falls_back_to_python_with_one_line_when_nothing_can_be_built(

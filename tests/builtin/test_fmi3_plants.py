@@ -22,9 +22,9 @@ from helpers import PAPER, run_cli
 
 from fmu_ctrl.builtin.build import build_plant, builtin_plant_fmu
 from fmu_ctrl.exceptions import FmuError, InputError, ScenarioError, SimulationError
+from fmu_ctrl.files import file_sha256
 from fmu_ctrl.fmu.archive import binary_platform, check_fmu_archive
 from fmu_ctrl.fmu.plant import open_plant
-from fmu_ctrl.fmu.preflight import file_sha256
 from fmu_ctrl.scenario.scenario import load_scenario
 from fmu_ctrl.sim.master import simulate
 

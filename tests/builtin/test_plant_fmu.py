@@ -50,8 +50,8 @@ RNG_SEED = 20240611
 CONTRACT = {
     "TwoLinkArm": {
         "guid": "{f9e71f36-4ac6-4073-813e-a0090be0a26e}",
-        "sources": ["joints.c", "model.c"],
-        "headers": ["joints.h", "model.h"],
+        "sources": ["joints.c", "two_link_arm.c"],
+        "headers": ["joints.h", "two_link_arm.h"],
         "m": (5.0, 2.0),
         "l": (1.0, 0.75),
         "lc": (0.5, 0.375),

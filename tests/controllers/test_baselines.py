@@ -34,7 +34,7 @@ def scenario_file(tmp_path: Path, controller: dict, stop_time: float = 2.0, **ch
 
 
 def two_link_reference(q, qd, p):
-    """M, C qd and G of plant_fmu/src/model.c, written out for two links."""
+    """M, C qd and G of plant_fmu/src/two_link_arm.c, written out for two links."""
     a = p["m2"] * p["l1"] * p["lc2"] * math.cos(q[1])
     m = np.array([[p["I1"] + p["I2"] + p["m2"] * p["l1"] ** 2 + 2 * a, p["I2"] + a],
                   [p["I2"] + a, p["I2"]]])  # fmt: skip

@@ -12,8 +12,8 @@ import pytest
 from helpers import ROOT
 
 from fmu_ctrl.cli.main import main
+from fmu_ctrl.review.sampled_check import SampledCheck, gain_guard_margin, gain_trace_verdict
 from fmu_ctrl.review.text_report import sampled_run_lines
-from fmu_ctrl.review.sampled_check import SampledRun, gain_guard_margin, gain_trace_verdict
 
 PAPER = ROOT / "scenarios" / "paper.json"
 WINDOW = (1.5, 275.0)
@@ -125,7 +125,7 @@ def test_gain_guard_margin_is_read_from_the_deployment_block():
 
 
 def test_the_review_says_the_guard_enforces_the_window_and_with_which_margin():
-    run = SampledRun(1e-3, 20.0, (1.44, 274.771), "", status="ok", end_time=20.0, peak=137.0,
+    run = SampledCheck(1e-3, 20.0, (1.44, 274.771), "", status="ok", end_time=20.0, peak=137.0,
                      peak_time=3.0, guard_margin=0.5)  # fmt: skip
     lines = sampled_run_lines(run)
     assert any(

@@ -1,5 +1,5 @@
 /*
- * model.c - equations of the TwoLinkArm (docs/theory.md section 3.3).
+ * two_link_arm.c - equations of the TwoLinkArm (docs/theory.md section 3.3).
  *
  *   M(q) qdd + C(q, qd) qd + G(q) = tau + tau_f,
  *   tau_i = clip((kappa u)_i, +-tau_max_i),
@@ -17,7 +17,7 @@
 #include <math.h>
 
 #include "joints.h"
-#include "model.h"
+#include "two_link_arm.h"
 
 void model_initialize(double *r)
 {

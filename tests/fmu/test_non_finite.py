@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from fmu_ctrl.exceptions import SimulationError
-from fmu_ctrl.fmu.guards import first_non_finite, refuse_non_finite
+from fmu_ctrl.fmu.non_finite import first_non_finite, refuse_non_finite
 
 NAMES = ("a", "b", "c")
 
