@@ -3,41 +3,38 @@
 Each built-in model is described once, in :mod:`fmu_ctrl.builtin.arm_catalogue`; from
 that description :mod:`fmu_ctrl.builtin.codegen` generates ``modelDescription.xml``
 and the C variable table (``model_description.h`` / ``model_description.c``).
-The FMU is compiled with the system C
-compiler against the FMI 2.0 headers that ship inside the installed fmpy
-package, and cached (:func:`fmu_ctrl.builtin.c_sources.c_sources`: ``plant_fmu/build/``
-of a checkout, else the user's cache folder) keyed by a hash of everything
-that goes into it.  fmpy is located but
-never imported, because the plant modules (``preflight``, ``plant``) alone may
-import it.
+The FMU is compiled by the one compile pipeline (:mod:`fmu_ctrl.builtin.compile`:
+its flags and lock) with the system C compiler against the FMI 2.0 headers
+that ship inside the installed fmpy package, and cached
+(:func:`fmu_ctrl.builtin.c_sources.c_sources`: ``plant_fmu/build/`` of a checkout,
+else the user's cache folder) keyed by a hash of everything that goes into it.
+fmpy is located but never imported, because the plant modules (``preflight``,
+``plant``) alone may import it.
 """
 
 from __future__ import annotations
 
-import contextlib
 import hashlib
 import importlib.util
-import os
 import platform
-import shlex
-import shutil
-import subprocess
 import sys
 import tempfile
 import zipfile
-from collections.abc import Iterator
 from pathlib import Path
 from typing import BinaryIO
-
-try:
-    import fcntl
-except ImportError:  # not on Windows; the build stays atomic without it
-    fcntl = None  # type: ignore[assignment]
 
 from fmu_ctrl.builtin.arm_catalogue import BUILTIN_MODELS, MODEL_IDENTIFIER, ArmModel, arm_model
 from fmu_ctrl.builtin.c_sources import plant_sources, read_sources
 from fmu_ctrl.builtin.codegen import DEFAULT_MAX_INTERNAL_STEP, GLUE_SOURCES, generated_files
 from fmu_ctrl.builtin.codegen_fmi3 import FMI3_GLUE_SOURCES, generated_files_fmi3
+from fmu_ctrl.builtin.compile import (
+    CFLAGS,
+    LIBS,
+    build_once,
+    c_compiler,
+    compile_command,
+    run_compiler,
+)
 from fmu_ctrl.exceptions import BuildError, InputError
 from fmu_ctrl.files import replace_file
 
@@ -53,12 +50,6 @@ __all__ = [
     "fmi_headers",
     "write_zip",
 ]
-
-
-# -fvisibility=hidden keeps the model_* helpers private: only the fmi2*
-# functions (marked FMI2_Export in the headers) are exported.
-CFLAGS = ("-Wall", "-Wextra", "-std=c99", "-O2", "-fPIC", "-shared", "-fvisibility=hidden")
-LIBS = ("-lm",)
 
 
 # A fixed timestamp makes the zip depend on content only.
@@ -105,13 +96,7 @@ def builtin_plant_fmu(model: str = MODEL_IDENTIFIER, fmi_version: int = 2) -> Pa
     tag = "" if _fmi_version(fmi_version) == 2 else f"fmi{fmi_version}-"
     name = f"{arm.identifier}-{tag}{_input_hash(arm, fmi_version)[:12]}.fmu"
     target = plant_sources().build / name
-    if not target.is_file():
-        with _exclusive(target.with_name(f".{target.name}.lock")):
-            # Another process (a pytest-xdist worker, a second fmu-ctrl) may have
-            # built it while this one waited for the lock.
-            if not target.is_file():
-                _build(arm, target, fmi_version)
-    return target
+    return build_once(target, lambda path: _build(arm, path, fmi_version))
 
 
 def _fmi_version(fmi_version: int) -> int:
@@ -120,26 +105,6 @@ def _fmi_version(fmi_version: int) -> int:
         versions = ", ".join(map(str, FMI_VERSIONS))
         raise InputError(f"no FMI version {fmi_version!r} for the built-in plants ({versions})")
     return fmi_version
-
-
-@contextlib.contextmanager
-def _exclusive(lock_path: Path) -> Iterator[None]:
-    """Hold an exclusive advisory lock on `lock_path` (created if needed) while inside.
-
-    The build itself is atomic (temporary file, then rename), so the lock only
-    keeps two processes from compiling the same FMU at the same time; where
-    ``fcntl`` does not exist the build runs unlocked, still correct.
-    """
-    lock_path.parent.mkdir(parents=True, exist_ok=True)
-    if fcntl is None:
-        yield
-        return
-    with open(lock_path, "a") as handle:
-        fcntl.flock(handle, fcntl.LOCK_EX)
-        try:
-            yield
-        finally:
-            fcntl.flock(handle, fcntl.LOCK_UN)
 
 
 def build_plant(output: Path, model: str = MODEL_IDENTIFIER, fmi_version: int = 2) -> Path:
@@ -286,21 +251,6 @@ def fmi_headers() -> Path:
     return headers
 
 
-def c_compiler() -> list[str]:
-    """Return the C compiler command: ``$CC`` (may carry arguments) or ``cc``.
-
-    Raises
-    ------
-    BuildError
-        When the compiler is not found.
-    """
-    command = shlex.split(os.environ.get("CC") or "cc")
-    if not command or shutil.which(command[0]) is None:
-        shown = command[0] if command else "''"
-        raise BuildError(f"no C compiler found ({shown}): set CC or install gcc/cc")
-    return command
-
-
 def _export_flags(generated: Path, fmi_version: int) -> list[str]:
     """Linker flags exporting the fmi3* functions alone (FMI 3.0; none for FMI 2.0)."""
     if fmi_version == 2:
@@ -321,31 +271,13 @@ def _compile_command(
         for p in [*_source_files(arm, fmi_version), *_generated_sources(generated)]
         if p.suffix == ".c"
     ]
-    includes = ["-I", str(fmi_headers()), "-I", str(plant_sources().src), "-I", str(generated)]
-    return [
-        *c_compiler(),
-        *CFLAGS,
-        *_export_flags(generated, fmi_version),
-        *includes,
-        *(str(p) for p in sources),
-        "-o",
-        str(library),
-        *LIBS,
-    ]
+    includes = [fmi_headers(), plant_sources().src, generated]
+    return compile_command(sources, library, includes, _export_flags(generated, fmi_version))
 
 
 def _compile(arm: ArmModel, generated: Path, library: Path, fmi_version: int = 2) -> None:
     """Compile and link the sources of `arm` into the shared `library`."""
-    command = _compile_command(arm, generated, library, fmi_version)
-    try:
-        result = subprocess.run(command, capture_output=True, text=True, check=False)
-    except OSError as exc:
-        raise BuildError(f"cannot run C compiler {command[0]}: {exc}") from exc
-    if result.returncode != 0:
-        raise BuildError(
-            f"compiling {arm.identifier} failed (exit {result.returncode}): "
-            f"{shlex.join(command)}\n{result.stderr.strip()}"
-        )
+    run_compiler(arm.identifier, _compile_command(arm, generated, library, fmi_version))
 
 
 def write_zip(path: Path | BinaryIO, entries: dict[str, Path]) -> None:

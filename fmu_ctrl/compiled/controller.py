@@ -16,14 +16,13 @@ from __future__ import annotations
 import ctypes
 import hashlib
 import math
-import os
-import subprocess
 import tempfile
 from ctypes import POINTER, Structure, byref, c_double, c_int, c_long
 from pathlib import Path
 
-from fmu_ctrl.builtin.build import build_platform, c_compiler
+from fmu_ctrl.builtin.build import build_platform
 from fmu_ctrl.builtin.c_sources import controller_sources, read_sources
+from fmu_ctrl.builtin.compile import CFLAGS, LIBS, build_once, compile_command, run_compiler
 from fmu_ctrl.controllers.deployment import (
     ANTI_WINDUP,
     DISCRETIZATIONS,
@@ -35,6 +34,7 @@ from fmu_ctrl.controllers.nussbaum import NUSSBAUM_FUNCTIONS
 from fmu_ctrl.controllers.nussbaum_pid import NussbaumPID
 from fmu_ctrl.controllers.reference import SinusoidReference
 from fmu_ctrl.exceptions import BuildError
+from fmu_ctrl.files import replace_file
 
 #: The equations (shared with the controller FMU) and the sampler glue.
 EQUATION_SOURCES = ("npid_deployment.c", "npid_deployment.h", "nussbaum_pid.c", "nussbaum_pid.h")
@@ -45,9 +45,6 @@ LAW_SOURCES = ("npid_law.c",)
 SWITCHING_EQUATION_SOURCES = ("sign_switching.c", "sign_switching.h", "switching_deployment.c",
                               "switching_deployment.h")  # fmt: skip
 SWITCHING_SAMPLER_SOURCES = ("ssw_sampler.c", "ssw_sampler.h")
-
-# No FMA contraction: the C products and sums must round as Python's do.
-CFLAGS = ("-std=c99", "-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-ffp-contract=off")
 
 #: Number of each Nussbaum function in the C code (the FMU's ``nussbaum`` parameter).
 NUSSBAUM_NUMBERS: dict[str, int] = {name: i + 1 for i, name in enumerate(NUSSBAUM_FUNCTIONS)}
@@ -196,7 +193,7 @@ def source_files() -> list[Path]:
 
 def _source_hash() -> str:
     """SHA-256 over the flags and every source (name and bytes, length-prefixed)."""
-    digest = hashlib.sha256(" ".join(CFLAGS).encode())
+    digest = hashlib.sha256(" ".join(CFLAGS + LIBS).encode())
     for path, data in read_sources(source_files()).items():
         for chunk in (path.name.encode(), data):
             digest.update(len(chunk).to_bytes(8, "little"))
@@ -218,27 +215,16 @@ def library_path() -> Path:
     """
     _, suffix = build_platform()
     target = controller_sources().build / f"libnussbaum_pid-{_source_hash()[:12]}{suffix}"
-    if not target.is_file():
-        _compile_library(target)
-    return target
+    return build_once(target, _compile_library)
 
 
 def _compile_library(target: Path) -> None:
-    """Compile the sources into `target`, written under a temporary name and moved."""
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, partial = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
-    os.close(fd)
-    sources = [str(p) for p in source_files() if p.suffix == ".c"]
-    command = [*c_compiler(), *CFLAGS, *sources, "-o", partial, "-lm"]
-    try:
-        result = subprocess.run(command, capture_output=True, text=True, check=False)
-        if result.returncode != 0:
-            raise BuildError(f"compiling the controller failed: {result.stderr.strip()}")
-        os.replace(partial, target)
-    except OSError as exc:
-        raise BuildError(f"cannot compile the controller: {exc}") from exc
-    finally:
-        Path(partial).unlink(missing_ok=True)
+    """Compile the sources into `target` (the one compile pipeline, fmu_ctrl.builtin.compile)."""
+    sources = [p for p in source_files() if p.suffix == ".c"]
+    with tempfile.TemporaryDirectory(prefix="fmu-ctrl-controller-") as tmp:
+        library = Path(tmp) / target.name
+        run_compiler("the controller", compile_command(sources, library))
+        replace_file(target, library.read_bytes())
 
 
 def compiler_available() -> bool:

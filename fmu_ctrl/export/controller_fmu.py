@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import hashlib
 import math
-import subprocess
 import tempfile
 import uuid
 import xml.etree.ElementTree as ET
@@ -31,9 +30,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from fmu_ctrl.analysis.deployment_setup import guard_gain_limit
-from fmu_ctrl.builtin.build import build_platform, c_compiler, fmi_headers, write_zip
+from fmu_ctrl.builtin.build import build_platform, fmi_headers, write_zip
 from fmu_ctrl.builtin.c_sources import controller_sources, plant_sources
 from fmu_ctrl.builtin.codegen import unit_and_type_definitions, xml_number
+from fmu_ctrl.builtin.compile import compile_command, run_compiler
 from fmu_ctrl.compiled.controller import (
     ANTI_WINDUP_NUMBERS,
     DISCRETIZATION_NUMBERS,
@@ -43,7 +43,6 @@ from fmu_ctrl.compiled.controller import (
 )
 from fmu_ctrl.controllers.deployment import Deployment
 from fmu_ctrl.controllers.rbf import RBFNetwork
-from fmu_ctrl.exceptions import BuildError
 from fmu_ctrl.files import replace_file
 from fmu_ctrl.scenario.scenario import Scenario
 
@@ -59,7 +58,6 @@ SAMPLED_GLUE_SOURCES = ("fmi2_sampled.c", "fmi2_sampled.h")
 #: The FMI 2.0 glue shared with the plant FMUs (in ``plant_fmu/src``, see ``model_api.h``).
 SHARED_GLUE_SOURCES = ("fmi2_common.c", "fmi2_instance.h", "model_api.h")
 
-CFLAGS = ("-std=c99", "-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-ffp-contract=off")
 
 #: Recorded terms, in the order of the ``NPID_T_*`` layout of ``nussbaum_pid.h``.
 PER_JOINT_TERMS = (
@@ -573,15 +571,7 @@ def export_controller(
 
 def _compile(generated: Path, library: Path, kind: ControllerKind) -> None:
     """Compile the equations, the glue and the generated table into `library`."""
-    sources = [str(p) for p in hand_written_sources(kind) if p.suffix == ".c"]
-    sources.append(str(generated / "controller_description.c"))
-    includes = ["-I", str(fmi_headers()), "-I", str(controller_sources().src),
-                "-I", str(plant_sources().src), "-I", str(generated)]  # fmt: skip
-    command = [*c_compiler(), *CFLAGS, "-Wall", "-Wextra", *includes, *sources, "-o", str(library),
-               "-lm"]  # fmt: skip
-    try:
-        result = subprocess.run(command, capture_output=True, text=True, check=False)
-    except OSError as exc:
-        raise BuildError(f"cannot run C compiler {command[0]}: {exc}") from exc
-    if result.returncode != 0:
-        raise BuildError(f"compiling the controller FMU failed: {result.stderr.strip()}")
+    sources = [p for p in hand_written_sources(kind) if p.suffix == ".c"]
+    sources.append(generated / "controller_description.c")
+    includes = [fmi_headers(), controller_sources().src, plant_sources().src, generated]
+    run_compiler("the controller FMU", compile_command(sources, library, includes))

@@ -75,7 +75,8 @@ def compiled_libraries(path: Path, description: ModelDescription, sha256: str) -
         One line naming the FMU and ``plant.compile_sources``: nothing to
         compile, a declared file missing, no compiler, or the compile failing.
     """
-    from fmu_ctrl.builtin.build import _exclusive, c_compiler, fmi_headers
+    from fmu_ctrl.builtin.build import fmi_headers
+    from fmu_ctrl.builtin.compile import c_compiler, exclusive
 
     configurations = {c.modelIdentifier: c for c in description.buildConfigurations}
     if not configurations:
@@ -98,7 +99,7 @@ def compiled_libraries(path: Path, description: ModelDescription, sha256: str) -
         ).hexdigest()[:16]
         target = cache_dir() / "compiled" / key / platform / f"{identifier}{suffix}"
         if not target.is_file():
-            with _exclusive(target.parent.with_name(".lock")):
+            with exclusive(target.parent.with_name(".lock")):
                 if not target.is_file():
                     _compile(path, configuration, compiler, headers, target)
         libraries[identifier] = target
