@@ -23,7 +23,8 @@ from fmu_ctrl.analysis.gains import PIDGains, linked_gains
 from fmu_ctrl.builtin.arm_catalogue import arm_model
 from fmu_ctrl.controllers.deployment import enforced_gain_bound
 from fmu_ctrl.exceptions import InputError
-from fmu_ctrl.scenario.scenario import BUILTIN_DEFAULT_MODEL, Scenario
+from fmu_ctrl.scenario.builtin_name import BUILTIN_DEFAULT_MODEL
+from fmu_ctrl.scenario.scenario import Scenario
 
 #: Points per relative joint angle over [-pi, pi] at which M(q) is evaluated, by
 #: the number of relative angles (n - 1): 0.1 degree apart for two links, 1 degree
