@@ -37,7 +37,7 @@ def test_validate_refuses_what_simulate_would_with_the_same_line(
     fmu = fault_fmu("none")
     scenario = edited(fault_scenario(tmp_path, fmu, **simulation), **plant)
     # validate must not extract or load anything: make any attempt fail loudly.
-    monkeypatch.setattr("fmu_ctrl.fmu.plant.extract", lambda *a, **k: pytest.fail("extracted"))
+    monkeypatch.setattr("fmu_ctrl.fmu.plant_base.extract", lambda *a, **k: pytest.fail("extracted"))
     assert main(["validate", str(scenario)]) == 2
     from_validate = capsys.readouterr().err
     assert from_validate.startswith(f"fmu-ctrl: error: {fmu}: {line}"), from_validate

@@ -7,7 +7,7 @@ import pytest
 from helpers import ROOT
 
 from fmu_ctrl.cli.main import main
-from fmu_ctrl.fmu.plant import LOG_SINKS, route_log_message
+from fmu_ctrl.fmu.fmi_log import LOG_SINKS, route_log_message
 from fmu_ctrl.outputs.echo import quote_text
 
 
