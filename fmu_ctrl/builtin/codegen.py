@@ -8,175 +8,18 @@ disagree between the XML and the binary.  :func:`generated_files` returns them.
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
-from dataclasses import dataclass
 
 from fmu_ctrl.builtin.arm_catalogue import ArmModel
-
-#: Default of the ``max_internal_step`` parameter (s): a 0.2 ms communication
-#: step is one RK4 substep.
-DEFAULT_MAX_INTERNAL_STEP = 2e-4
-
-#: Default of the ``vs[i]`` parameters (rad/s): the joint speed over which the
-#: smoothed Coulomb friction fc tanh(qd / vs) reaches 76 % of fc.
-DEFAULT_FRICTION_SMOOTHING = 0.01
-
-#: The arms offer the FMU state (get, set, serialize), in both interfaces: one flag
-#: for the XML's ``canGetAndSetFMUstate`` / ``canSerializeFMUstate`` and the C
-#: table's ``model_info.fmu_state``, so the two cannot disagree.
-FMU_STATE = True
-
-#: Model-independent sources every FMU is built from: the FMI 2.0 glue in its
-#: shared, model-exchange and co-simulation parts, and the model interface.
-GLUE_SOURCES = (
-    "fmi2_common.c",
-    "fmi2_model_exchange.c",
-    "fmi2_co_simulation.c",
-    "fmi2_instance.h",
-    "model_api.h",
+from fmu_ctrl.builtin.arm_variables import (
+    DEFAULT_MAX_INTERNAL_STEP,
+    FMU_STATE,
+    GLUE_SOURCES,
+    Variable,
+    arm_variables,
+    variable_groups,
 )
 
-
-# ------------------------------------------------------------------ variables
-
-
-@dataclass(frozen=True)
-class _Variable:
-    """One ScalarVariable of the generated model description (all are Real)."""
-
-    name: str
-    causality: str  # "input", "output", "local" or "parameter"
-    description: str
-    declared_type: str | None
-    start: float | None = None  # None: initial="calculated"
-    derivative_of: str | None = None  # name of the state this is the derivative of
-
-    @property
-    def variability(self) -> str:
-        """``fixed`` for parameters, ``continuous`` otherwise."""
-        return "fixed" if self.causality == "parameter" else "continuous"
-
-
-def _parameter(name: str, start: float, description: str, declared_type: str | None) -> _Variable:
-    return _Variable(name, "parameter", description, declared_type, start)
-
-
-#: Per-joint signals in value-reference order: (C base macro, name, causality,
-#: description, declared type, start, state it is the derivative of).  ``{i}`` is the
-#: joint (1-based), ``{angle}`` what link i's angle is measured from.
-_SIGNALS: tuple[tuple[str, str, str, str, str, float | None, str | None], ...] = (
-    ("VR_U", "u[{i}]", "input", "control command, joint {i}", "Torque", 0.0, None),
-    ("VR_Q", "q[{i}]", "output", "angle of link {i} {angle}", "Angle", None, None),
-    ("VR_QD", "qd[{i}]", "output", "angular velocity of joint {i}", "AngularVelocity", None, None),
-    ("VR_DER_Q", "der(q[{i}])", "local", "", "AngularVelocity", None, "q[{i}]"),
-    ("VR_DER_QD", "der(qd[{i}])", "local", "", "AngularAcceleration", None, "qd[{i}]"),
-    (
-        "VR_TAU", "tau[{i}]", "output",
-        "actuator torque (kappa u)[{i}] limited to tau_max[{i}], without friction",
-        "Torque", None, None,
-    ),
-)  # fmt: skip
-_ENERGY = _Variable("energy", "output", "kinetic plus potential energy; V = 0 at q = 0", "Energy")
-
-
-def _signal_groups(arm: ArmModel) -> list[tuple[str, list[_Variable]]]:
-    """Return inputs, states, derivatives and outputs as (C base macro, variables)."""
-    groups = []
-    for macro, name, causality, description, declared_type, start, state in _SIGNALS:
-        variables = []
-        for i in range(1, arm.n_links + 1):
-            angle = "from the horizontal" if i == 1 else f"relative to link {i - 1}"
-            text = description.format(i=i, angle=angle)
-            of = state.format(i=i) if state else None
-            variables.append(_Variable(name.format(i=i), causality, text, declared_type, start, of))
-        groups.append((macro, variables))
-    return [*groups, ("VR_ENERGY", [_ENERGY])]
-
-
-#: Per-joint parameters in value-reference order: (C base macro, name, start, description,
-#: declared type).  ``{i}`` is the joint (1-based); the start is an ArmModel field read at
-#: index i - 1, or a number; ``{note}`` marks the last link's unused length.
-_PER_JOINT_PARAMETERS: tuple[tuple[str, str, str | float, str, str], ...] = (
-    ("VR_M", "m{i}", "masses", "mass of link {i}", "Mass"),
-    ("VR_L", "l{i}", "lengths", "length of link {i}{note}", "Length"),
-    ("VR_LC", "lc{i}", "centres", "joint {i} to centre of mass of link {i}", "Length"),
-    ("VR_I", "I{i}", "inertias", "moment of inertia of link {i} about joint {i}", "Inertia"),
-)
-#: Parameters after kappa and b, per joint, as above.
-_INITIAL_VALUES: tuple[tuple[str, str, str | float, str, str], ...] = (
-    ("VR_Q0", "q0[{i}]", "q0", "initial value of q[{i}]", "Angle"),
-    ("VR_QD0", "qd0[{i}]", 0.0, "initial value of qd[{i}]", "AngularVelocity"),
-)
-#: Plant realism (plant_fmu/src/joints.h), after the paper's variables so their value
-#: references stay; every default leaves the paper's arm.
-_JOINT_LIMITS_AND_FRICTION: tuple[tuple[str, str, str | float, str, str], ...] = (
-    ("VR_TAU_MAX", "tau_max[{i}]", 0.0,
-     "actuator torque limit of joint {i}, |tau[{i}]| <= tau_max[{i}]; 0: no limit", "Torque"),
-    ("VR_FC", "fc[{i}]", 0.0,
-     "Coulomb friction torque of joint {i}, smoothed: fc tanh(qd / vs)", "Torque"),
-    ("VR_VS", "vs[{i}]", DEFAULT_FRICTION_SMOOTHING,
-     "smoothing velocity of the Coulomb friction of joint {i} (> 0)", "AngularVelocity"),
-)  # fmt: skip
-_MAX_INTERNAL_STEP_TEXT = (
-    "Co-Simulation only: largest RK4 substep; a communication step h takes "
-    "ceil(h / max_internal_step) equal substeps"
-)
-
-
-def _per_joint(
-    arm: ArmModel, table: tuple[tuple[str, str, str | float, str, str], ...]
-) -> list[tuple[str, list[_Variable]]]:
-    """Return the groups of a per-joint parameter table for `arm`."""
-    n = arm.n_links
-    groups = []
-    for macro, name, start, description, declared_type in table:
-        variables = []
-        for i in range(1, n + 1):
-            value = getattr(arm, start)[i - 1] if isinstance(start, str) else start
-            note = f" (the dynamics use lc{n} and I{n} only)" if i == n else ""
-            text = description.format(i=i, note=note)
-            variables.append(_parameter(name.format(i=i), value, text, declared_type))
-        groups.append((macro, variables))
-    return groups
-
-
-def _parameter_groups(arm: ArmModel) -> list[tuple[str, list[_Variable]]]:
-    """Return the parameters as (C base macro, variables), in value-reference order."""
-    links = range(1, arm.n_links + 1)
-    kappa = [
-        _parameter(f"kappa[{i},{j}]", float(i == j), "control direction, tau = kappa u", None)
-        for i in links
-        for j in links
-    ]
-    friction = [
-        _parameter(f"b[{i}]", 0.0, f"viscous friction of joint {i}", "RotationalDampingConstant")
-        for i in links
-    ]
-    step = _parameter(
-        "max_internal_step", DEFAULT_MAX_INTERNAL_STEP, _MAX_INTERNAL_STEP_TEXT, "Time"
-    )
-    return [
-        *_per_joint(arm, _PER_JOINT_PARAMETERS),
-        ("VR_G", [_parameter("g", 9.81, "gravitational acceleration", "Acceleration")]),
-        ("VR_KAPPA", kappa),
-        ("VR_B", friction),
-        *_per_joint(arm, _INITIAL_VALUES),
-        ("VR_MAX_INTERNAL_STEP", [step]),
-        *_per_joint(arm, _JOINT_LIMITS_AND_FRICTION),
-    ]
-
-
-def _groups(arm: ArmModel) -> list[tuple[str, list[_Variable]]]:
-    """Return all variables in value-reference order, grouped by C base macro."""
-    return _signal_groups(arm) + _parameter_groups(arm)
-
-
-def _variables(arm: ArmModel) -> list[_Variable]:
-    """Return all variables; the value reference is the position in the list."""
-    return [v for _, group in _groups(arm) for v in group]
-
-
-# ------------------------------------------------------- model description
-
+__all__ = ["DEFAULT_MAX_INTERNAL_STEP", "FMU_STATE", "GLUE_SOURCES", "generated_files"]
 
 _UNITS = [
     ("rad", {"rad": "1"}, ("deg", "57.29577951308232")),
@@ -256,7 +99,7 @@ def unit_and_type_definitions(root: ET.Element) -> None:
         ET.SubElement(simple, "Real", real)
 
 
-def variable_attributes(vr: int, v: _Variable) -> dict[str, str]:
+def variable_attributes(vr: int, v: Variable) -> dict[str, str]:
     """Name, value reference, description, causality, variability, initial: FMI 2.0 and 3.0."""
     attributes = {"name": v.name, "valueReference": str(vr)}
     if v.description:
@@ -269,7 +112,7 @@ def variable_attributes(vr: int, v: _Variable) -> dict[str, str]:
     return attributes
 
 
-def _scalar_variable(parent: ET.Element, vr: int, v: _Variable, index: dict[str, int]) -> None:
+def _scalar_variable(parent: ET.Element, vr: int, v: Variable, index: dict[str, int]) -> None:
     element = ET.SubElement(parent, "ScalarVariable", variable_attributes(vr, v))
     real = {} if v.declared_type is None else {"declaredType": v.declared_type}
     if v.start is not None:
@@ -331,7 +174,7 @@ def _model_structure(root: ET.Element, arm: ArmModel, index: dict[str, int]) -> 
 
 def _model_description_xml(arm: ArmModel) -> str:
     """Return the ``modelDescription.xml`` of `arm` (FMI 2.0, ME and CS)."""
-    variables = _variables(arm)
+    variables = arm_variables(arm)
     index = {v.name: i + 1 for i, v in enumerate(variables)}
     root = ET.Element(
         "fmiModelDescription",
@@ -415,17 +258,17 @@ def _c_header(arm: ArmModel) -> str:
         f'#define MODEL_GUID "{arm.guid}"',
         f"#define N_LINKS {arm.n_links}",
         f"#define N_STATES {2 * arm.n_links}",
-        f"#define N_REALS {len(_variables(arm))}",
+        f"#define N_REALS {len(arm_variables(arm))}",
         "",
     ]
     vr = 0
-    for macro, group in _groups(arm):
+    for macro, group in variable_groups(arm):
         lines.append(f"#define {macro} {vr} /* {group[0].name} .. {group[-1].name} */")
         vr += len(group)
     return "\n".join([*lines, "", *_c_model_data(arm), "", "#endif /* MODEL_DESCRIPTION_H */", ""])
 
 
-def _c_field(group: list[_Variable], n_links: int) -> str:
+def _c_field(group: list[Variable], n_links: int) -> str:
     """C member of ``ModelData`` for a group: ``m[N_LINKS]``, ``kappa[N_LINKS][N_LINKS]``, ``g``."""
     first = group[0].name
     # "m1" -> m, "I1" -> I, "u[1]" -> u, "der(qd[1])" -> der_qd, "kappa[1,1]" -> kappa
@@ -440,7 +283,7 @@ def _c_field(group: list[_Variable], n_links: int) -> str:
 
 def _c_model_data(arm: ArmModel) -> list[str]:
     """``ModelData``: every variable by name, laid out as the value-reference array r[]."""
-    fields = [f"    double {_c_field(group, arm.n_links)};" for _, group in _groups(arm)]
+    fields = [f"    double {_c_field(group, arm.n_links)};" for _, group in variable_groups(arm)]
     return [
         "/* Every real variable by name, in value-reference order, so that the",
         " * equations read p->m[1] * p->l[0] (m2 l1 of the paper) rather than r[...].",
@@ -456,7 +299,7 @@ def _c_layout_checks(arm: ArmModel) -> list[str]:
     checks = [("sizeof(ModelData)", "N_REALS")]
     checks += [
         (f"offsetof(ModelData, {_c_field(group, arm.n_links).split('[')[0]})", macro)
-        for macro, group in _groups(arm)
+        for macro, group in variable_groups(arm)
     ]
     return [
         "/* ModelData must overlay r[] exactly: the model reads r through it. */",
@@ -469,7 +312,7 @@ def _c_layout_checks(arm: ArmModel) -> list[str]:
 
 def _c_source(arm: ArmModel) -> str:
     """``model_description.c``: the variable table and ``model_info`` of `arm`."""
-    variables = _variables(arm)
+    variables = arm_variables(arm)
     vrs = {v.name: vr for vr, v in enumerate(variables)}
     states = [f"q[{i}]" for i in range(1, arm.n_links + 1)]
     states += [f"qd[{i}]" for i in range(1, arm.n_links + 1)]

@@ -14,13 +14,11 @@ from __future__ import annotations
 import xml.etree.ElementTree as ET
 
 from fmu_ctrl.builtin.arm_catalogue import ArmModel
+from fmu_ctrl.builtin.arm_variables import FMU_STATE, GLUE_SOURCES, arm_variables
 from fmu_ctrl.builtin.codegen import (
     _NONNEGATIVE_TYPES,
     _TYPES,
-    FMU_STATE,
-    GLUE_SOURCES,
     _dependencies,
-    _variables,
     generated_files,
     unit_definitions,
     variable_attributes,
@@ -72,7 +70,7 @@ def _units_and_types(root: ET.Element) -> None:
 
 def _model_variables(root: ET.Element, arm: ArmModel) -> dict[str, int]:
     """Append ModelVariables (``time`` first); return name -> value reference."""
-    variables = _variables(arm)
+    variables = arm_variables(arm)
     vrs = {v.name: vr for vr, v in enumerate(variables)}
     vrs["time"] = len(variables)
     element = ET.SubElement(root, "ModelVariables")
