@@ -332,6 +332,26 @@ def model_identifiers(path: Path, xml_bytes: bytes) -> tuple[dict[str, str], dic
     FmuError
         For a DTD, malformed XML, or no interface declared.
     """
+    root, found = interface_elements(path, xml_bytes)
+    if not found:
+        raise unusable(path, f"{MODEL_DESCRIPTION} declares neither ModelExchange nor CoSimulation")
+    for kind, identifier in found.items():
+        # fmpy joins the identifier into the library's path: "../x" would load a foreign file.
+        if not C_IDENTIFIER.fullmatch(identifier):
+            raise unusable(path, f"{kind} modelIdentifier {identifier!r} is not a C identifier")
+    return root, found
+
+
+def interface_elements(path: Path, xml_bytes: bytes) -> tuple[dict[str, str], dict[str, str]]:
+    """Return the root's attributes and each interface's ``modelIdentifier``, read by expat.
+
+    A document type declaration is refused before any entity is expanded.
+
+    Raises
+    ------
+    FmuError
+        For a DTD or malformed XML.
+    """
     root: dict[str, str] = {}
     found: dict[str, str] = {}
     depth = 0
@@ -366,12 +386,6 @@ def model_identifiers(path: Path, xml_bytes: bytes) -> tuple[dict[str, str], dic
         ) from None  # fmt: skip
     except xml.parsers.expat.ExpatError as exc:
         raise unusable(path, f"{MODEL_DESCRIPTION} is not well-formed XML: {exc}") from None
-    if not found:
-        raise unusable(path, f"{MODEL_DESCRIPTION} declares neither ModelExchange nor CoSimulation")
-    for kind, identifier in found.items():
-        # fmpy joins the identifier into the library's path: "../x" would load a foreign file.
-        if not C_IDENTIFIER.fullmatch(identifier):
-            raise unusable(path, f"{kind} modelIdentifier {identifier!r} is not a C identifier")
     return root, found
 
 

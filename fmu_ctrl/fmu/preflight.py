@@ -198,6 +198,25 @@ def unit_definition(unit: Unit) -> FmuUnit:
     return FmuUnit(unit.name, exponents, float(base.factor), float(base.offset))
 
 
+def missing_variable(
+    name: str, variables: dict[str, ScalarVariable], allowed: tuple[str, ...], role: str, path: Path
+) -> FmuError:
+    """Return the error of a mapped variable the FMU does not have, with close candidates."""
+    if role.startswith("plant.parameters.kappa["):
+        return FmuError(
+            f"{path}: plant.kappa: the FMU has no parameter {name!r}; plant.kappa is for FMUs "
+            "that expose kappa[i,j] parameters (the built-in arms). A vendor FMU's control "
+            "direction is exactly what the controller does not need to know: leave plant.kappa "
+            "out (the FMU's own gain parameters, if any, go under plant.parameters)"
+        )
+    fitting = [n for n, v in variables.items() if v.causality in allowed]
+    close = difflib.get_close_matches(name, fitting, n=4, cutoff=0.4)
+    hint = f"; close: {', '.join(close)}" if close else ""
+    if role.startswith("plant.velocities"):
+        hint += "; for an FMU without velocity outputs give plant.velocity_estimator"
+    return FmuError(f"{path}: {role}: no variable {name!r}{hint}")
+
+
 #: FMI 3.0's variable types by the FMI 2.0 type a mapping role asks for.
 FMI3_TYPES = {
     "Float64": "Real", "Float32": "Real", "Int8": "Integer", "UInt8": "Integer",
@@ -251,20 +270,8 @@ def variable_by_name(
     allowed = tuple(causalities)
     variables = {v.name: v for v in description.modelVariables}
     variable = variables.get(name)
-    if variable is None and role.startswith("plant.parameters.kappa["):
-        raise FmuError(
-            f"{path}: plant.kappa: the FMU has no parameter {name!r}; plant.kappa is for FMUs "
-            "that expose kappa[i,j] parameters (the built-in arms). A vendor FMU's control "
-            "direction is exactly what the controller does not need to know: leave plant.kappa "
-            "out (the FMU's own gain parameters, if any, go under plant.parameters)"
-        )
     if variable is None:
-        fitting = [n for n, v in variables.items() if v.causality in allowed]
-        close = difflib.get_close_matches(name, fitting, n=4, cutoff=0.4)
-        hint = f"; close: {', '.join(close)}" if close else ""
-        if role.startswith("plant.velocities"):
-            hint += "; for an FMU without velocity outputs give plant.velocity_estimator"
-        raise FmuError(f"{path}: {role}: no variable {name!r}{hint}")
+        raise missing_variable(name, variables, allowed, role, path)
     if fmi2_type(variable) not in types:
         raise FmuError(f"{path}: {role}: {name!r} is {variable.type}, not {' or '.join(types)}")
     if variable.causality not in allowed:

@@ -150,9 +150,18 @@ def write_outputs(
     if not isinstance(directory, OutputDirectory):
         with OutputDirectory(Path(directory)) as opened:
             return write_outputs(result, scenario, opened, late_interrupt, figure_worker)
+    writers, figures = file_writers(result, scenario, directory, late_interrupt, figure_worker)
+    return files_in_order(directory, writers, figures)
+
+
+def files_in_order(
+    directory: OutputDirectory,
+    writers: dict[str, Callable[[Path], None]],
+    figures: "FigureFiles | None",
+) -> list[Path]:
+    """Write the files of :func:`write_outputs` (the previous run's removed first); return them."""
     from fmu_ctrl.outputs.figure_worker import FigureFailed
 
-    writers, figures = file_writers(result, scenario, directory, late_interrupt, figure_worker)
     written: list[Path] = []
     try:
         directory.remove_previous(keep=set(writers))

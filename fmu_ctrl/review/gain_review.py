@@ -122,15 +122,7 @@ def review_gains(
     continuous = gain_window(inertia_range, gains)
     sampled = gain_window(inertia_range, gains, period, delay) if period is not None else None
     window = admissible_window(continuous, sampled)
-    checks = [
-        Check("error_polynomial_hurwitz", polynomial.hurwitz),
-        Check("closed_loop_stabilisable", continuous.k_min is not None),
-    ]
-    if sampled is not None:
-        checks.append(Check("sampled_stable_gains_form_an_interval", sampled.is_interval))
-        checks.append(
-            Check("gain_window_not_empty", window[0] is not None and window[0] < window[1])
-        )
+    checks = window_checks(polynomial, continuous, sampled, window)
     recorded = None
     if trace is not None:
         recorded = recorded_gain(*trace, sampled.k_max if sampled is not None else None)
@@ -159,3 +151,22 @@ def review_gains(
         recorded=recorded,
         delay=delay and period is not None,
     )
+
+
+def window_checks(
+    polynomial: PolynomialReview,
+    continuous: GainWindow,
+    sampled: GainWindow | None,
+    window: tuple[float | None, float | None],
+) -> list[Check]:
+    """Return the review's checks of the error polynomial and the gain windows."""
+    checks = [
+        Check("error_polynomial_hurwitz", polynomial.hurwitz),
+        Check("closed_loop_stabilisable", continuous.k_min is not None),
+    ]
+    if sampled is not None:
+        checks.append(Check("sampled_stable_gains_form_an_interval", sampled.is_interval))
+        checks.append(
+            Check("gain_window_not_empty", window[0] is not None and window[0] < window[1])
+        )
+    return checks
