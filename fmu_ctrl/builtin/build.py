@@ -146,12 +146,8 @@ def _build(arm: ArmModel, output: Path, fmi_version: int = 2) -> Path:
         generated = _write_generated(arm, Path(tmp) / "generated", fmi_version)
         library = Path(tmp) / f"{arm.identifier}{suffix}"
         _compile(arm, generated, library, fmi_version)
-        entries = {
-            "modelDescription.xml": generated / "modelDescription.xml",
-            f"binaries/{platform_dir}/{library.name}": library,
-        }
-        for path in [*_source_files(arm, fmi_version), *_generated_sources(generated)]:
-            entries[f"sources/{path.name}"] = path
+        sources = [*_source_files(arm, fmi_version), *_generated_sources(generated)]
+        entries = fmu_entries(generated / "modelDescription.xml", platform_dir, library, sources)
         if fmi_version == 3:
             entries["sources/buildDescription.xml"] = generated / "buildDescription.xml"
         replace_file(output, lambda handle: write_zip(handle, entries))
@@ -278,6 +274,18 @@ def _compile_command(
 def _compile(arm: ArmModel, generated: Path, library: Path, fmi_version: int = 2) -> None:
     """Compile and link the sources of `arm` into the shared `library`."""
     run_compiler(arm.identifier, _compile_command(arm, generated, library, fmi_version))
+
+
+def fmu_entries(
+    description: Path, platform_dir: str, library: Path, sources: list[Path]
+) -> dict[str, Path]:
+    """Return an FMU's archive entries: the description, the binary, the sources by name."""
+    entries = {
+        "modelDescription.xml": description,
+        f"binaries/{platform_dir}/{library.name}": library,
+    }
+    entries.update({f"sources/{path.name}": path for path in sources})
+    return entries
 
 
 def write_zip(path: Path | BinaryIO, entries: dict[str, Path]) -> None:

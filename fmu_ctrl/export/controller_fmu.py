@@ -30,7 +30,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from fmu_ctrl.analysis.deployment_setup import guard_gain_limit
-from fmu_ctrl.builtin.build import build_platform, fmi_headers, write_zip
+from fmu_ctrl.builtin.build import build_platform, fmi_headers, fmu_entries, write_zip
 from fmu_ctrl.builtin.c_sources import controller_sources, plant_sources
 from fmu_ctrl.builtin.codegen import unit_and_type_definitions, xml_number
 from fmu_ctrl.builtin.compile import compile_command, run_compiler
@@ -558,13 +558,9 @@ def export_controller(
             (folder / name).write_text(text)
         library = folder / f"{kind.identifier}{suffix}"
         _compile(folder, library, kind)
-        entries = {
-            "modelDescription.xml": folder / "modelDescription.xml",
-            f"binaries/{platform_dir}/{library.name}": library,
-        }
         generated = [folder / "controller_description.c", folder / "controller_description.h"]
-        for path in [*hand_written_sources(kind), *generated]:
-            entries[f"sources/{path.name}"] = path
+        sources = [*hand_written_sources(kind), *generated]
+        entries = fmu_entries(folder / "modelDescription.xml", platform_dir, library, sources)
         replace_file(output, lambda handle: write_zip(handle, entries))
     return output
 

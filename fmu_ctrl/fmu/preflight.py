@@ -58,7 +58,7 @@ def model_description_of(path: Path) -> ModelDescription:
     Parameters
     ----------
     path : Path
-        The FMU file.
+        The FMU file, source-only or not.
 
     Returns
     -------

@@ -60,6 +60,7 @@ def simulation_block(result: SimulationResult, scenario: Scenario) -> dict[str, 
     Parameters
     ----------
     result : SimulationResult
+        The run; its FMU identity names the interface driven.
     scenario : Scenario
 
     Returns

@@ -72,6 +72,7 @@ def load_scenario(path: str | Path, overrides: Mapping[str, Any] | None = None) 
     Returns
     -------
     Scenario
+        Not yet checked against what a run can afford (:func:`fmu_ctrl.sim.limits.ready_to_run`).
 
     Raises
     ------

@@ -209,6 +209,7 @@ def ready_to_run(
     Returns
     -------
     Scenario
+        The one a run may start with: overrides applied, every bound met.
 
     Raises
     ------
