@@ -126,7 +126,7 @@ def build_plant(output: Path, model: str = MODEL_IDENTIFIER, fmi_version: int = 
     Returns
     -------
     pathlib.Path
-        `output`.
+        `output`, the FMU written (binary and sources).
 
     Raises
     ------
