@@ -1,7 +1,6 @@
 """What several sub-commands share: flags, number types, reading and checking a scenario."""
 
 import argparse
-from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, TypeAlias
 
@@ -47,7 +46,7 @@ def add_compile_sources_flag(parser: argparse.ArgumentParser) -> None:
 
 
 def add_limit_flags(parser: argparse.ArgumentParser) -> None:
-    """Add the ``--max-*`` flags that override ``simulation.limits`` (scenario/bounds.py)."""
+    """Add the ``--max-*`` flags that override ``simulation.limits`` (sim/limits.py)."""
     for flag, (key, meaning) in LIMIT_FLAGS.items():
         parser.add_argument(flag, type=positive_float, dest=key, metavar="N",
                             help=f"{meaning} (simulation.limits.{key})")  # fmt: skip
@@ -126,22 +125,15 @@ def load_checked_scenario(
     A scenario on stdin (``-``) resolves its relative paths against the working
     directory and is named ``stdin`` unless it has a name.
     """
-    from fmu_ctrl.scenario.bounds import check_bounds, with_raised_limits
     from fmu_ctrl.scenario.scenario import checked_scenario
+    from fmu_ctrl.sim.limits import ready_to_run
 
     if document is None:
         document = read_cli_document(path, args)
     where = Path.cwd() / "stdin.json" if is_stdin(path) else path
     scenario = checked_scenario(document, where, source_name(path))
     raised = {key: getattr(args, key, None) for key, _ in LIMIT_FLAGS.values()}
-    scenario = with_raised_limits(scenario, **raised)
-    if getattr(args, "compile_sources", False):
-        scenario = replace(scenario, plant=replace(scenario.plant, compile_sources=True))
-    stop_field = "simulation.stop_time"
-    if getattr(args, "stop_time", None) is not None:
-        stop = args.stop_time
-        interval = min(scenario.simulation.output_interval, stop)
-        simulation = replace(scenario.simulation, stop_time=stop, output_interval=interval)
-        scenario, stop_field = replace(scenario, simulation=simulation), "--stop-time"
-    check_bounds(scenario, stop_field)
-    return scenario
+    compile_sources = getattr(args, "compile_sources", False)
+    stop_time = getattr(args, "stop_time", None)
+    # The library's one step after the overrides: simulate() takes it again on its own.
+    return ready_to_run(scenario, stop_time=stop_time, compile_sources=compile_sources, **raised)

@@ -13,9 +13,9 @@ from fmu_ctrl.outputs.echo import quote_text
 from fmu_ctrl.sim.status import EXIT_FAILED, EXIT_OK
 
 if TYPE_CHECKING:
-    from fmu_ctrl.review.design import DesignRequest
-    from fmu_ctrl.review.sampled_check import SampledRun
-    from fmu_ctrl.review.stability import GainReview
+    from fmu_ctrl.review.gain_review import GainReview
+    from fmu_ctrl.review.gains_request import DesignRequest
+    from fmu_ctrl.review.sampled_check import SampledCheck
     from fmu_ctrl.review.sweep_review import Envelope
     from fmu_ctrl.scenario.scenario import Scenario
 
@@ -72,10 +72,14 @@ def add_parser(commands: Commands) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``fmu-ctrl check-gains``: exit 0 when every check passes, 1 when one fails."""
-    from fmu_ctrl.review.design import design_request, recorded_gain_trace, with_direction_check
+    from fmu_ctrl.review.gain_review import review_gains
+    from fmu_ctrl.review.gains_request import (
+        design_request,
+        recorded_gain_trace,
+        with_direction_check,
+    )
     from fmu_ctrl.review.json_report import json_text
     from fmu_ctrl.review.sampled_check import with_sampled_run
-    from fmu_ctrl.review.stability import review_gains
     from fmu_ctrl.review.text_report import text_review
 
     n, unlinked, inertia = command_line_gains(args)
@@ -144,7 +148,7 @@ def write_review_report(
     args: argparse.Namespace,
     request: "DesignRequest",
     review: "GainReview",
-    run: "SampledRun | None",
+    run: "SampledCheck | None",
     envelope: "Envelope | None",
 ) -> None:
     """Write ``--report`` (and the sweep's envelope beside it); print what was written."""
@@ -210,7 +214,7 @@ def sampled_window(
     request: "DesignRequest",
     review: "GainReview",
     scenario: "Scenario | None",
-) -> "SampledRun | None":
+) -> "SampledCheck | None":
     """Run the scenario sampled at the reviewed period and judge K(t); None when continuous."""
     if request.period is None:
         return None
