@@ -163,13 +163,25 @@ def _model_structure(root: ET.Element, arm: ArmModel, index: dict[str, int]) -> 
     for section, unknowns in _dependencies(arm).items():
         element = ET.SubElement(structure, section)
         for unknown in sorted(unknowns, key=index.__getitem__):
-            knowns = sorted(unknowns[unknown], key=lambda k: index[k[0]])
-            attributes = {"index": str(index[unknown])}
-            attributes["dependencies"] = " ".join(str(index[k]) for k, _ in knowns)
-            kinds = [kind for _, kind in knowns]
-            if any(kinds):
-                attributes["dependenciesKind"] = " ".join(kinds)
+            attributes = dependency_attributes(unknown, unknowns[unknown], index, "index")
             ET.SubElement(element, "Unknown", attributes)
+
+
+def dependency_attributes(
+    unknown: str, knowns: list[tuple[str, str]], number: dict[str, int], attribute: str
+) -> dict[str, str]:
+    """Return an unknown's attributes: its number (`attribute`), its dependencies and their kinds.
+
+    FMI 2.0 numbers variables by ``index``, FMI 3.0 by ``valueReference``
+    (:mod:`fmu_ctrl.builtin.codegen_fmi3`); the dependencies are listed in that order.
+    """
+    knowns = sorted(knowns, key=lambda k: number[k[0]])
+    attributes = {attribute: str(number[unknown])}
+    attributes["dependencies"] = " ".join(str(number[k]) for k, _ in knowns)
+    kinds = [kind for _, kind in knowns]
+    if any(kinds):
+        attributes["dependenciesKind"] = " ".join(kinds)
+    return attributes
 
 
 def _model_description_xml(arm: ArmModel) -> str:

@@ -19,6 +19,7 @@ from fmu_ctrl.builtin.codegen import (
     _NONNEGATIVE_TYPES,
     _TYPES,
     _dependencies,
+    dependency_attributes,
     generated_files,
     unit_definitions,
     variable_attributes,
@@ -109,12 +110,7 @@ def _model_structure(root: ET.Element, arm: ArmModel, vrs: dict[str, int]) -> No
     structure = ET.SubElement(root, "ModelStructure")
     for section, unknowns in _dependencies(arm).items():
         for unknown in sorted(unknowns, key=vrs.__getitem__):
-            knowns = sorted(unknowns[unknown], key=lambda k: vrs[k[0]])
-            attributes = {"valueReference": str(vrs[unknown])}
-            attributes["dependencies"] = " ".join(str(vrs[k]) for k, _ in knowns)
-            kinds = [kind for _, kind in knowns]
-            if any(kinds):
-                attributes["dependenciesKind"] = " ".join(kinds)
+            attributes = dependency_attributes(unknown, unknowns[unknown], vrs, "valueReference")
             ET.SubElement(structure, _SECTIONS[section], attributes)
 
 

@@ -18,24 +18,14 @@ from fmu_ctrl.controllers.noise import MeasurementNoise
 from fmu_ctrl.controllers.nussbaum_pid import NussbaumPIDGains
 from fmu_ctrl.controllers.reference import SinusoidReference
 from fmu_ctrl.fmu.archive import ArchiveLimits
+from fmu_ctrl.scenario import config
 from fmu_ctrl.scenario.baseline_config import (
     SIGN_SWITCHING_PID,
     baseline_from_document,
     controller_type,
 )
 from fmu_ctrl.scenario.builtin_name import BUILTIN_PLANT, builtin_model_named
-from fmu_ctrl.scenario.config import (
-    DEFAULT_TRACKING_TOLERANCE,
-    SCHEMA_KEY,
-    ControllerConfig,
-    Limits,
-    OutputConfig,
-    PlantConfig,
-    Scenario,
-    Signal,
-    SimulationConfig,
-    VelocityEstimator,
-)
+from fmu_ctrl.scenario.config import DEFAULT_TRACKING_TOLERANCE, SCHEMA_KEY
 from fmu_ctrl.scenario.deployment_config import deployment_from_document
 from fmu_ctrl.scenario.strict_json import canonical_sha256
 from fmu_ctrl.scenario.switching_config import switching_from_document
@@ -47,7 +37,7 @@ def resolve_relative(scenario_path: Path, name: str) -> Path:
     return path if path.is_absolute() else (scenario_path.parent / path).resolve()
 
 
-def scenario_from_document(document: dict[str, Any], path: Path, source: str) -> Scenario:
+def scenario_from_document(document: dict[str, Any], path: Path, source: str) -> config.Scenario:
     """Convert a validated document into a :class:`Scenario`."""
     name = document.get("name", path.stem)
     output = document.get("output", {})
@@ -55,7 +45,7 @@ def scenario_from_document(document: dict[str, Any], path: Path, source: str) ->
     plant = plant_from_document(document["plant"], len(document["reference"]["joints"]), path)
     limits = archive_limits(simulation.limits)
     recorded = tuple(output.get("plant_variables", ()))
-    return Scenario(
+    return config.Scenario(
         name=name,
         source=source,
         content_hash=content_hash(document),
@@ -63,7 +53,7 @@ def scenario_from_document(document: dict[str, Any], path: Path, source: str) ->
         reference=reference_from_document(document["reference"]),
         controller=dead_zone_in_layer(controller_from_document(document)),
         simulation=simulation,
-        output=OutputConfig(
+        output=config.OutputConfig(
             directory=Path(output.get("directory", f"results/{name}")),
             csv=output.get("csv", True),
             summary=output.get("summary", True),
@@ -76,7 +66,7 @@ def scenario_from_document(document: dict[str, Any], path: Path, source: str) ->
     )
 
 
-def archive_limits(limits: Limits) -> ArchiveLimits:
+def archive_limits(limits: config.Limits) -> ArchiveLimits:
     """Return the FMU archive's size bounds from ``simulation.limits``."""
     return ArchiveLimits(limits.max_fmu_unpacked_mib, int(limits.max_fmu_entries))
 
@@ -111,15 +101,17 @@ def joint_names(prefix: str, joints: int) -> list[str]:
     return [f"{prefix}[{i}]" for i in range(1, joints + 1)]
 
 
-def signals_from_document(entries: list[Any]) -> tuple[Signal, ...]:
+def signals_from_document(entries: list[Any]) -> tuple[config.Signal, ...]:
     """Return signals from a list of names or ``{"name", "scale"}`` objects."""
     return tuple(
-        Signal(e) if isinstance(e, str) else Signal(e["name"], float(e.get("scale", 1.0)))
+        config.Signal(e)
+        if isinstance(e, str)
+        else config.Signal(e["name"], float(e.get("scale", 1.0)))
         for e in entries
     )
 
 
-def plant_from_document(plant: dict[str, Any], joints: int, path: Path) -> PlantConfig:
+def plant_from_document(plant: dict[str, Any], joints: int, path: Path) -> config.PlantConfig:
     """Build the plant configuration, expanding kappa into ``kappa[i,j]`` parameters."""
     parameters = {k: float(v) for k, v in plant.get("parameters", {}).items()}
     for i, row in enumerate(plant.get("kappa", [])):
@@ -130,7 +122,7 @@ def plant_from_document(plant: dict[str, Any], joints: int, path: Path) -> Plant
     fmu = f"{BUILTIN_PLANT}:{model}" if builtin else plant["fmu"]
     estimator = plant.get("velocity_estimator")
     default_velocities = [] if estimator else joint_names("qd", joints)
-    return PlantConfig(
+    return config.PlantConfig(
         fmu=fmu if builtin else str(resolve_relative(path, fmu)),
         parameters=MappingProxyType(parameters),
         inputs=signals_from_document(plant.get("inputs", joint_names("u", joints))),
@@ -141,7 +133,7 @@ def plant_from_document(plant: dict[str, Any], joints: int, path: Path) -> Plant
         ),
         interface=plant.get("interface"),
         velocity_estimator=(
-            VelocityEstimator(estimator["type"], float(estimator.get("cutoff_hz", math.inf)))
+            config.VelocityEstimator(estimator["type"], float(estimator.get("cutoff_hz", math.inf)))
             if estimator
             else None
         ),
@@ -170,12 +162,12 @@ def reference_from_document(reference: dict[str, Any]) -> SinusoidReference:
     )
 
 
-def controller_from_document(document: dict[str, Any]) -> ControllerConfig:
+def controller_from_document(document: dict[str, Any]) -> config.ControllerConfig:
     """Build the controller configuration (a baseline's: see :mod:`.baseline_config`)."""
     controller = document["controller"]
     joints = len(document["reference"]["joints"])
     if controller_type(document) == SIGN_SWITCHING_PID:
-        return ControllerConfig(
+        return config.ControllerConfig(
             gains=None,
             type=SIGN_SWITCHING_PID,
             switching=switching_from_document(controller),
@@ -183,10 +175,10 @@ def controller_from_document(document: dict[str, Any]) -> ControllerConfig:
         )
     baseline = baseline_from_document(document)
     if baseline is not None:
-        return ControllerConfig(gains=None, type=baseline.type, baseline=baseline)
+        return config.ControllerConfig(gains=None, type=baseline.type, baseline=baseline)
     rbf = controller.get("rbf", {})
-    defaults = ControllerConfig(gains=None)  # type: ignore[arg-type]
-    return ControllerConfig(
+    defaults = config.ControllerConfig(gains=None)  # type: ignore[arg-type]
+    return config.ControllerConfig(
         gains=NussbaumPIDGains(
             gamma=float(controller["gamma"]),
             k_delta=float(controller["k_delta"]),
@@ -204,32 +196,32 @@ def controller_from_document(document: dict[str, Any]) -> ControllerConfig:
     )
 
 
-def dead_zone_in_layer(config: ControllerConfig) -> ControllerConfig:
+def dead_zone_in_layer(controller: config.ControllerConfig) -> config.ControllerConfig:
     """Move ``controller.zeta_dead_zone`` to the deployment layer, when there is one.
 
     One dead zone (docs/theory.md §2.8), applied in one place: with the layer
     on, by the layer, after its anti-windup scaling of zeta's rate, as its own
     ``zeta_dead_zone`` is (check_deployment refuses both keys at once).
     """
-    delta = config.gains.zeta_dead_zone if config.gains is not None else 0.0
-    if config.deployment is None or not delta:
-        return config
+    delta = controller.gains.zeta_dead_zone if controller.gains is not None else 0.0
+    if controller.deployment is None or not delta:
+        return controller
     return replace(
-        config,
-        gains=replace(config.gains, zeta_dead_zone=0.0),
-        deployment=replace(config.deployment, zeta_dead_zone=delta),
+        controller,
+        gains=replace(controller.gains, zeta_dead_zone=0.0),
+        deployment=replace(controller.deployment, zeta_dead_zone=delta),
     )
 
 
 NON_NUMERIC_SIMULATION_KEYS = ("one_sample_delay", "controller_implementation")
 
 
-def simulation_from_document(simulation: dict[str, Any]) -> SimulationConfig:
+def simulation_from_document(simulation: dict[str, Any]) -> config.SimulationConfig:
     """Build the simulation configuration, filling defaults."""
     given = {
         k: (v if k in ("mode", "solver", "substeps", *NON_NUMERIC_SIMULATION_KEYS) else float(v))
         for k, v in simulation.items()
         if k != "limits"
     }
-    limits = Limits(**{k: float(v) for k, v in simulation.get("limits", {}).items()})
-    return SimulationConfig(**given, limits=limits)
+    limits = config.Limits(**{k: float(v) for k, v in simulation.get("limits", {}).items()})
+    return config.SimulationConfig(**given, limits=limits)
