@@ -5,7 +5,8 @@ gain windows, the step response and the pole loci (python-control,
 :mod:`fmu_ctrl.review.stability`) and a recorded K(t) (numpy,
 :mod:`fmu_ctrl.analysis.gains`) into one frozen :class:`GainReview` with its
 pass/fail :class:`~fmu_ctrl.analysis.gains.Check` lines; rendering lives in
-:mod:`fmu_ctrl.review.report`, figures in :mod:`fmu_ctrl.review.plots`.
+:mod:`fmu_ctrl.review.text_report` (and the Markdown and JSON reports), figures
+in :mod:`fmu_ctrl.review.plots`.
 """
 
 from dataclasses import dataclass

@@ -4,13 +4,13 @@ import json
 import math
 from typing import Any
 
-from fmu_ctrl.review.design import DesignRequest, DirectionReview
-from fmu_ctrl.review.sampled_check import SampledRun
-from fmu_ctrl.review.stability import GainReview
+from fmu_ctrl.review.gain_review import GainReview
+from fmu_ctrl.review.gains_request import DesignRequest, DirectionReview
+from fmu_ctrl.review.sampled_check import SampledCheck
 
 
 def json_review(
-    request: DesignRequest, review: GainReview, sampled_run: SampledRun | None = None
+    request: DesignRequest, review: GainReview, sampled_run: SampledCheck | None = None
 ) -> dict[str, Any]:
     """Return the review as a JSON-ready dict (infinite bounds as None, roots as [re, im]).
 
@@ -18,7 +18,7 @@ def json_review(
     ----------
     request : DesignRequest
     review : GainReview
-    sampled_run : SampledRun, optional
+    sampled_run : SampledCheck, optional
 
     Returns
     -------
@@ -127,7 +127,7 @@ def recorded_json(review: GainReview) -> dict[str, Any] | None:
     }
 
 
-def sampled_run_json(run: SampledRun | None) -> dict[str, Any] | None:
+def sampled_run_json(run: SampledCheck | None) -> dict[str, Any] | None:
     """Return the sampled run's verdict as a JSON-ready dict, None when there is none."""
     if run is None:
         return None
@@ -151,7 +151,7 @@ def sampled_run_json(run: SampledRun | None) -> dict[str, Any] | None:
 
 
 def json_text(
-    request: DesignRequest, review: GainReview, sampled_run: SampledRun | None = None
+    request: DesignRequest, review: GainReview, sampled_run: SampledCheck | None = None
 ) -> str:
     """Return :func:`json_review` as indented JSON text ending with a newline."""
     document = json_review(request, review, sampled_run)

@@ -2,9 +2,9 @@
 
 from pathlib import Path
 
-from fmu_ctrl.review.design import DesignRequest, DirectionReview
-from fmu_ctrl.review.sampled_check import SampledRun
-from fmu_ctrl.review.stability import GainReview
+from fmu_ctrl.review.gain_review import GainReview
+from fmu_ctrl.review.gains_request import DesignRequest, DirectionReview
+from fmu_ctrl.review.sampled_check import SampledCheck
 from fmu_ctrl.review.text_report import (
     CHECK_LABELS,
     closed_loop_lines,
@@ -26,7 +26,7 @@ def markdown_review(
     request: DesignRequest,
     review: GainReview,
     figures: dict[str, str],
-    sampled_run: SampledRun | None = None,
+    sampled_run: SampledCheck | None = None,
 ) -> str:
     """Return the review as a Markdown document.
 
@@ -36,7 +36,7 @@ def markdown_review(
     review : GainReview
     figures : dict
         ``"poles"`` and ``"step"`` (when drawn) to the PNG file names beside the document.
-    sampled_run : SampledRun, optional
+    sampled_run : SampledCheck, optional
         The scenario run sampled (section 6).
 
     Returns
@@ -144,7 +144,7 @@ def markdown_step_lines(review: GainReview, figures: dict[str, str]) -> list[str
     return out
 
 
-def markdown_run_lines(review: GainReview, sampled_run: SampledRun | None) -> list[str]:
+def markdown_run_lines(review: GainReview, sampled_run: SampledCheck | None) -> list[str]:
     """Return sections 5 and 6: the recorded gain and the scenario run sampled, when present."""
     out = []
     if review.recorded is not None:
@@ -175,7 +175,7 @@ def write_report(
     request: DesignRequest,
     review: GainReview,
     report: Path,
-    sampled_run: SampledRun | None = None,
+    sampled_run: SampledCheck | None = None,
 ) -> list[Path]:
     """Write the Markdown review and its figures; return the files written.
 
@@ -185,7 +185,7 @@ def write_report(
     review : GainReview
     report : Path
         The Markdown file; the PNGs go beside it.
-    sampled_run : SampledRun, optional
+    sampled_run : SampledCheck, optional
 
     Returns
     -------

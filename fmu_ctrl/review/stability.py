@@ -8,7 +8,8 @@ this module builds on; the sampled window is the one
 python-control's closed loop :func:`sampled_stable` by the tests).  It is pure
 analysis: no files, no printing; every result is a frozen dataclass, gathered
 into one review by :mod:`fmu_ctrl.review.gain_review`.  Rendering lives in
-:mod:`fmu_ctrl.review.report`, figures in :mod:`fmu_ctrl.review.plots`.
+:mod:`fmu_ctrl.review.text_report` (and the Markdown and JSON reports), figures
+in :mod:`fmu_ctrl.review.plots`.
 
 The model (docs/theory.md §5).  One joint of inertia m, gravity and Coriolis
 dropped, the plant ``m q'' = u``.  The controller is written with a unit

@@ -1,7 +1,7 @@
 """A design review as the text the terminal shows: the numbered checks and their figures.
 
-Pure formatting of a :class:`~fmu_ctrl.review.design.DesignRequest` and its
-:class:`~fmu_ctrl.review.stability.GainReview` (Markdown in
+Pure formatting of a :class:`~fmu_ctrl.review.gains_request.DesignRequest` and its
+:class:`~fmu_ctrl.review.gain_review.GainReview` (Markdown in
 :mod:`fmu_ctrl.review.markdown_report`, JSON in :mod:`fmu_ctrl.review.json_report`).
 Nothing here depends on the clock or the machine, so two reviews of one design
 are byte-identical.
@@ -9,9 +9,10 @@ are byte-identical.
 
 import math
 
-from fmu_ctrl.review.design import DesignRequest, DirectionReview
-from fmu_ctrl.review.sampled_check import SampledRun
-from fmu_ctrl.review.stability import GainReview, GainWindow
+from fmu_ctrl.analysis.gains import GainWindow
+from fmu_ctrl.review.gain_review import GainReview
+from fmu_ctrl.review.gains_request import DesignRequest, DirectionReview
+from fmu_ctrl.review.sampled_check import SampledCheck
 
 CHECK_LABELS = {
     "error_polynomial_hurwitz": "error polynomial k_d s^2 + k_p s + k_i is Hurwitz",
@@ -126,7 +127,7 @@ def recorded_lines(review: GainReview) -> list[str]:
     return lines
 
 
-def sampled_run_lines(run: SampledRun | None) -> list[str]:
+def sampled_run_lines(run: SampledCheck | None) -> list[str]:
     """Return the item of the scenario run sampled: its K(t) against the window, the guard."""
     if run is None:
         return []
@@ -198,7 +199,7 @@ def step_line(review: GainReview) -> str:
 
 
 def text_review(
-    request: DesignRequest, review: GainReview, sampled_run: SampledRun | None = None
+    request: DesignRequest, review: GainReview, sampled_run: SampledCheck | None = None
 ) -> str:
     """Return the review as the terminal shows it.
 
@@ -206,7 +207,7 @@ def text_review(
     ----------
     request : DesignRequest
     review : GainReview
-    sampled_run : SampledRun, optional
+    sampled_run : SampledCheck, optional
         The scenario run sampled (item 6), when the period is sampled.
 
     Returns
