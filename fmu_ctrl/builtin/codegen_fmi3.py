@@ -14,13 +14,12 @@ from __future__ import annotations
 import xml.etree.ElementTree as ET
 
 from fmu_ctrl.builtin.arm_catalogue import ArmModel
+from fmu_ctrl.builtin.arm_variables import FMU_STATE, GLUE_SOURCES, arm_variables
 from fmu_ctrl.builtin.codegen import (
     _NONNEGATIVE_TYPES,
     _TYPES,
-    FMU_STATE,
-    GLUE_SOURCES,
     _dependencies,
-    _variables,
+    dependency_attributes,
     generated_files,
     unit_definitions,
     variable_attributes,
@@ -72,7 +71,7 @@ def _units_and_types(root: ET.Element) -> None:
 
 def _model_variables(root: ET.Element, arm: ArmModel) -> dict[str, int]:
     """Append ModelVariables (``time`` first); return name -> value reference."""
-    variables = _variables(arm)
+    variables = arm_variables(arm)
     vrs = {v.name: vr for vr, v in enumerate(variables)}
     vrs["time"] = len(variables)
     element = ET.SubElement(root, "ModelVariables")
@@ -111,12 +110,7 @@ def _model_structure(root: ET.Element, arm: ArmModel, vrs: dict[str, int]) -> No
     structure = ET.SubElement(root, "ModelStructure")
     for section, unknowns in _dependencies(arm).items():
         for unknown in sorted(unknowns, key=vrs.__getitem__):
-            knowns = sorted(unknowns[unknown], key=lambda k: vrs[k[0]])
-            attributes = {"valueReference": str(vrs[unknown])}
-            attributes["dependencies"] = " ".join(str(vrs[k]) for k, _ in knowns)
-            kinds = [kind for _, kind in knowns]
-            if any(kinds):
-                attributes["dependenciesKind"] = " ".join(kinds)
+            attributes = dependency_attributes(unknown, unknowns[unknown], vrs, "valueReference")
             ET.SubElement(structure, _SECTIONS[section], attributes)
 
 

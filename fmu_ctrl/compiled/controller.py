@@ -16,8 +16,6 @@ from __future__ import annotations
 import ctypes
 import hashlib
 import math
-import os
-import subprocess
 import tempfile
 from ctypes import POINTER, byref, c_double, c_int, c_long
 from pathlib import Path
@@ -25,8 +23,9 @@ from typing import Any
 
 import numpy as np
 
-from fmu_ctrl.builtin.build import build_platform, c_compiler
+from fmu_ctrl.builtin.build import build_platform
 from fmu_ctrl.builtin.c_sources import controller_sources, read_sources
+from fmu_ctrl.builtin.compile import CFLAGS, LIBS, build_once, compile_command, run_compiler
 from fmu_ctrl.compiled.deployment import deployment_parameters
 from fmu_ctrl.compiled.layout import Doubles, scratch_size, terms_size
 from fmu_ctrl.compiled.mirrors import (
@@ -48,6 +47,7 @@ from fmu_ctrl.controllers.nussbaum import NUSSBAUM_FUNCTIONS
 from fmu_ctrl.controllers.nussbaum_pid import NussbaumPID
 from fmu_ctrl.controllers.reference import Reference, TableReference
 from fmu_ctrl.exceptions import BuildError
+from fmu_ctrl.files import replace_file
 
 #: The equations (shared with the controller FMU) and the sampler glue.
 EQUATION_SOURCES = ("npid_deployment.c", "npid_deployment.h", "nussbaum_pid.c", "nussbaum_pid.h",
@@ -64,8 +64,6 @@ SWITCHING_EQUATION_SOURCES = ("sign_switching.c", "sign_switching.h", "switching
                               "switching_deployment.h")  # fmt: skip
 SWITCHING_SAMPLER_SOURCES = ("ssw_sampler.c", "ssw_sampler.h")
 
-# No FMA contraction: the C products and sums must round as Python's do.
-CFLAGS = ("-std=c99", "-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-ffp-contract=off")
 
 #: Return codes of ``npid_sample``.
 OK, NONFINITE_MEASUREMENT, U_EXCEEDED, ZETA_EXCEEDED = 0, 1, 2, 3
@@ -81,7 +79,7 @@ def source_files() -> list[Path]:
 
 def _source_hash() -> str:
     """SHA-256 over the flags and every source (name and bytes, length-prefixed)."""
-    digest = hashlib.sha256(" ".join(CFLAGS).encode())
+    digest = hashlib.sha256(" ".join(CFLAGS + LIBS).encode())
     for path, data in read_sources(source_files()).items():
         for chunk in (path.name.encode(), data):
             digest.update(len(chunk).to_bytes(8, "little"))
@@ -104,28 +102,18 @@ def library_path() -> Path:
     _, suffix = build_platform()
     sources = controller_sources()
     target = sources.build / f"libnussbaum_pid-{_source_hash()[:12]}{suffix}"
-    if not target.is_file():
-        _compile_library(target)
+    build_once(target, _compile_library)
     check_mirrors(sources.src, target.parent)  # cached: the compiler runs once per change
     return target
 
 
 def _compile_library(target: Path) -> None:
-    """Compile the sources into `target`, written under a temporary name and moved."""
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, partial = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
-    os.close(fd)
-    sources = [str(p) for p in source_files() if p.suffix == ".c"]
-    command = [*c_compiler(), *CFLAGS, *sources, "-o", partial, "-lm"]
-    try:
-        result = subprocess.run(command, capture_output=True, text=True, check=False)
-        if result.returncode != 0:
-            raise BuildError(f"compiling the controller failed: {result.stderr.strip()}")
-        os.replace(partial, target)
-    except OSError as exc:
-        raise BuildError(f"cannot compile the controller: {exc}") from exc
-    finally:
-        Path(partial).unlink(missing_ok=True)
+    """Compile the sources into `target` (the one compile pipeline, fmu_ctrl.builtin.compile)."""
+    sources = [p for p in source_files() if p.suffix == ".c"]
+    with tempfile.TemporaryDirectory(prefix="fmu-ctrl-controller-") as tmp:
+        library = Path(tmp) / target.name
+        run_compiler("the controller", compile_command(sources, library))
+        replace_file(target, library.read_bytes())
 
 
 def compiler_available() -> bool:

@@ -23,13 +23,19 @@ a settable parameter.
 
 from __future__ import annotations
 
-import subprocess
 import tempfile
 from pathlib import Path
 
-from fmu_ctrl.builtin.build import _export_flags, build_platform, c_compiler, fmi_headers, write_zip
+from fmu_ctrl.builtin.build import (
+    _export_flags,
+    build_platform,
+    fmi_headers,
+    fmu_entries,
+    write_zip,
+)
 from fmu_ctrl.builtin.c_sources import controller_sources, plant_sources
-from fmu_ctrl.exceptions import BuildError, InputError
+from fmu_ctrl.builtin.compile import compile_command, run_compiler
+from fmu_ctrl.exceptions import InputError
 from fmu_ctrl.export.controller_variables import (
     FMI3_TYPED_DEFINE,
     NUSSBAUM_KIND,
@@ -41,8 +47,6 @@ from fmu_ctrl.export.controller_xml import c_header, c_source, guid_of, model_de
 from fmu_ctrl.export.controller_xml3 import build_description_xml, model_description_xml3
 from fmu_ctrl.files import replace_file
 from fmu_ctrl.scenario.scenario import Scenario
-
-CFLAGS = ("-std=c99", "-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-ffp-contract=off")
 
 #: The FMI versions the controller exports as (``export-controller --fmi-version``).
 FMI_VERSIONS = (2, 3)
@@ -121,29 +125,22 @@ def export_controller(
             (folder / name).write_text(text)
         library = folder / f"{kind.identifier}{suffix}"
         _compile(folder, library, kind, fmi_version)
-        entries = {
-            "modelDescription.xml": folder / "modelDescription.xml",
-            f"binaries/{platform_dir}/{library.name}": library,
-        }
         generated = [folder / name for name in files if name != "modelDescription.xml"]
-        for path in [*hand_written_sources(kind, fmi_version), *generated]:
-            entries[f"sources/{path.name}"] = path
+        sources = [*hand_written_sources(kind, fmi_version), *generated]
+        entries = fmu_entries(folder / "modelDescription.xml", platform_dir, library, sources)
         replace_file(output, lambda handle: write_zip(handle, entries))
     return output
 
 
 def _compile(generated: Path, library: Path, kind: ControllerKind, fmi_version: int) -> None:
-    """Compile the equations, the glue and the generated table into `library`."""
-    sources = [str(p) for p in hand_written_sources(kind, fmi_version) if p.suffix == ".c"]
-    sources.append(str(generated / "controller_description.c"))
-    includes = ["-I", str(fmi_headers()), "-I", str(controller_sources().src),
-                "-I", str(plant_sources().src), "-I", str(generated)]  # fmt: skip
+    """Compile the equations, the glue and the generated table into `library`.
+
+    Through the one compile pipeline (:mod:`fmu_ctrl.builtin.compile`); FMI 3.0 adds its
+    export list and the define that leaves Int32/Boolean to the controller's typed layer.
+    """
+    sources = [p for p in hand_written_sources(kind, fmi_version) if p.suffix == ".c"]
+    sources.append(generated / "controller_description.c")
+    includes = [fmi_headers(), controller_sources().src, plant_sources().src, generated]
     defines = [f"-D{FMI3_TYPED_DEFINE}"] if fmi_version == 3 else []
-    command = [*c_compiler(), *CFLAGS, "-Wall", "-Wextra", *_export_flags(generated, fmi_version),
-               *defines, *includes, *sources, "-o", str(library), "-lm"]  # fmt: skip
-    try:
-        result = subprocess.run(command, capture_output=True, text=True, check=False)
-    except OSError as exc:
-        raise BuildError(f"cannot run C compiler {command[0]}: {exc}") from exc
-    if result.returncode != 0:
-        raise BuildError(f"compiling the controller FMU failed: {result.stderr.strip()}")
+    link = [*_export_flags(generated, fmi_version), *defines]
+    run_compiler("the controller FMU", compile_command(sources, library, includes, link))

@@ -6,12 +6,12 @@ fmpy must never open, parse or extract an unsafe zip), the model description
 parsed and the file hashed once, and the :class:`ResolvedFmu` is handed on to
 the runtime wrapper (:mod:`fmu_ctrl.fmu.plant`) and to the isolation parent.  The
 same functions serve ``fmu-ctrl inspect`` (:func:`read_interface`) and the
-mapping checks (:func:`chosen_interface`, :func:`variable_by_name`).
+mapping checks (:func:`variable_by_name`; the interface from
+:meth:`fmu_ctrl.fmu.identity.FmuIdentity.interface_for`).
 """
 
 import difflib
-import hashlib
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -19,22 +19,12 @@ from fmpy import read_model_description
 from fmpy.model_description import ModelDescription, ScalarVariable, Unit
 
 from fmu_ctrl.exceptions import FmuError
+from fmu_ctrl.files import file_sha256
 from fmu_ctrl.fmu.archive import ArchiveFacts, check_fmu_archive
+from fmu_ctrl.fmu.identity import FmuIdentity, offered_interfaces
 from fmu_ctrl.fmu.interface import FmuInterface, FmuUnit, FmuVariable
-from fmu_ctrl.fmu.units import SI_BASE_UNITS, TORQUE, command_unit_label
+from fmu_ctrl.fmu.units import SI_BASE_UNITS, TORQUE
 from fmu_ctrl.scenario.scenario import CO_SIMULATION, MODEL_EXCHANGE, PlantConfig
-
-
-@dataclass(frozen=True)
-class FmuIdentity:
-    """What identifies the plant a run used, for the summary."""
-
-    path: str
-    model_name: str
-    guid: str
-    sha256: str
-    interface: str = ""  # the FMI interface driven; "" when not known (a crashed child)
-    fmi_version: str = ""  # the model description's fmiVersion ("2.0", "3.0")
 
 
 def plant_fmu_path(config: PlantConfig) -> Path:
@@ -59,15 +49,6 @@ def plant_fmu_path(config: PlantConfig) -> Path:
     return Path(config.fmu)
 
 
-def file_sha256(path: Path) -> str:
-    """Return the hex sha256 of a file."""
-    digest = hashlib.sha256()
-    with path.open("rb") as handle:
-        for block in iter(lambda: handle.read(1 << 20), b""):
-            digest.update(block)
-    return digest.hexdigest()
-
-
 def model_description_of(path: Path) -> ModelDescription:
     """Read an FMU's model description, turning fmpy's failures into one-line errors.
 
@@ -77,7 +58,7 @@ def model_description_of(path: Path) -> ModelDescription:
     Parameters
     ----------
     path : Path
-        The FMU file.
+        The FMU file, source-only or not.
 
     Returns
     -------
@@ -142,16 +123,44 @@ def resolve_fmu(config: PlantConfig) -> ResolvedFmu:
     path = plant_fmu_path(config)
     archive = check_fmu_archive(path, config.archive_limits, config.compile_sources)
     description = parsed_model_description(path)
-    identity = FmuIdentity(
-        str(path), description.modelName, description.guid, file_sha256(path),
-        fmi_version=description.fmiVersion,
-    )  # fmt: skip
+    identity = identity_of(path, description)
     libraries: dict[str, Path] = {}
     if not archive.binaries:  # only with compile_sources: the archive check refuses otherwise
         from fmu_ctrl.fmu.sources import compiled_libraries
 
         libraries = compiled_libraries(path, description, identity.sha256)
     return ResolvedFmu(path, archive, description, identity, libraries)
+
+
+def identity_of(path: Path, description: ModelDescription) -> FmuIdentity:
+    """Return what a run keeps of the FMU: name, GUID, hash, version, interfaces, input units."""
+    has = {MODEL_EXCHANGE: description.modelExchange, CO_SIMULATION: description.coSimulation}
+    units = declared_units(description)
+    inputs = tuple((v.name, units(v)) for v in description.modelVariables if v.causality == "input")
+    digest = file_sha256(path)
+    if digest is None:  # the archive check read it a moment ago
+        raise FmuError(f"{path}: not a regular file that can be read")
+    torques = {u.name for u in description.unitDefinitions if is_torque(unit_definition(u))}
+    return FmuIdentity(
+        str(path), description.modelName, description.guid, digest,
+        fmi_version=description.fmiVersion, offered=offered_interfaces(has), input_units=inputs,
+        torque_inputs=tuple(name for name, unit in inputs if unit and unit in torques),
+    )  # fmt: skip
+
+
+def is_torque(unit: FmuUnit) -> bool:
+    """Whether a unit definition is a torque by its BaseUnit (with a factor to N.m)."""
+    return unit.exponents == TORQUE and unit.factor is not None
+
+
+def declared_units(description: ModelDescription) -> Callable[[ScalarVariable], str]:
+    """Return variable -> its declared unit: its own, else its declared type's (``""``: none)."""
+    units = {t.name: t.unit for t in description.typeDefinitions}
+
+    def unit(v: ScalarVariable) -> str:
+        return v.unit or (units.get(v.declaredType.name) if v.declaredType else None) or ""
+
+    return unit
 
 
 def read_interface(path: Path) -> FmuInterface:
@@ -167,12 +176,11 @@ def read_interface(path: Path) -> FmuInterface:
     FmuInterface
     """
     d = model_description_of(path)
-    units = {t.name: t.unit for t in d.typeDefinitions}
+    unit = declared_units(d)
 
     def variable(v: ScalarVariable) -> FmuVariable:
-        unit = v.unit or (units.get(v.declaredType.name) if v.declaredType else None)
         start, text = v.start or "", v.description or ""
-        return FmuVariable(v.name, v.causality, v.variability, v.type, unit or "", start, text)
+        return FmuVariable(v.name, v.causality, v.variability, v.type, unit(v), start, text)
 
     return FmuInterface(
         path=str(path),
@@ -199,60 +207,23 @@ def unit_definition(unit: Unit) -> FmuUnit:
     return FmuUnit(unit.name, exponents, float(base.factor), float(base.offset))
 
 
-def mapped_command_unit(path: Path, config: PlantConfig) -> str:
-    """Return the unit of u the mapping gives it: the inputs' declared units and scales.
-
-    Parameters
-    ----------
-    path : Path
-        The plant FMU file.
-    config : PlantConfig
-
-    Returns
-    -------
-    str
-        For axis labels, e.g. ``"N.m"``; see :func:`fmu_ctrl.fmu.units.command_unit_label`.
-    """
-    interface = read_interface(path)
-    variables = {v.name: v for v in interface.variables}
-    units, scales = [], []
-    for signal in config.inputs:
-        v = variables.get(signal.name)
-        unit = interface.unit_of(v) if v is not None else None
-        if unit is not None and unit.exponents == TORQUE and unit.factor is not None:
-            # A torque input's mapping makes u a joint torque in N.m, whatever else the
-            # scale does at the FMU (kN.m, a motor torque behind a gear N: 1/N).
-            units.append("N.m")
-            scales.append(1.0)
-        else:
-            units.append(v.unit if v is not None else "")
-            scales.append(signal.scale)
-    return command_unit_label(units, scales)
-
-
-def chosen_interface(
-    description: ModelDescription, config: PlantConfig, mode: str, path: Path
-) -> str:
-    """Return the FMI interface to use: the requested one, else the mode's natural one.
-
-    Continuous mode integrates the FMU's states with the controller's, so it
-    needs model exchange; sampled mode takes model exchange when the FMU has it,
-    else co-simulation.
-    """
-    has = {MODEL_EXCHANGE: description.modelExchange, CO_SIMULATION: description.coSimulation}
-    offered = [name for name, element in has.items() if element is not None]
-    wanted = config.interface
-    if wanted is None:
-        wanted = (
-            MODEL_EXCHANGE if mode == "continuous" or MODEL_EXCHANGE in offered else CO_SIMULATION
+def missing_variable(
+    name: str, variables: dict[str, ScalarVariable], allowed: tuple[str, ...], role: str, path: Path
+) -> FmuError:
+    """Return the error of a mapped variable the FMU does not have, with close candidates."""
+    if role.startswith("plant.parameters.kappa["):
+        return FmuError(
+            f"{path}: plant.kappa: the FMU has no parameter {name!r}; plant.kappa is for FMUs "
+            "that expose kappa[i,j] parameters (the built-in arms). A vendor FMU's control "
+            "direction is exactly what the controller does not need to know: leave plant.kappa "
+            "out (the FMU's own gain parameters, if any, go under plant.parameters)"
         )
-    if wanted not in offered:
-        raise FmuError(
-            f"{path}: has no {wanted} interface (offers: {', '.join(offered) or 'none'})"
-        )
-    if mode == "continuous" and wanted != MODEL_EXCHANGE:
-        raise FmuError(f"{path}: continuous mode needs the model_exchange interface")
-    return wanted
+    fitting = [n for n, v in variables.items() if v.causality in allowed]
+    close = difflib.get_close_matches(name, fitting, n=4, cutoff=0.4)
+    hint = f"; close: {', '.join(close)}" if close else ""
+    if role.startswith("plant.velocities"):
+        hint += "; for an FMU without velocity outputs give plant.velocity_estimator"
+    return FmuError(f"{path}: {role}: no variable {name!r}{hint}")
 
 
 #: FMI 3.0's variable types by the FMI 2.0 type a mapping role asks for.
@@ -308,20 +279,8 @@ def variable_by_name(
     allowed = tuple(causalities)
     variables = {v.name: v for v in description.modelVariables}
     variable = variables.get(name)
-    if variable is None and role.startswith("plant.parameters.kappa["):
-        raise FmuError(
-            f"{path}: plant.kappa: the FMU has no parameter {name!r}; plant.kappa is for FMUs "
-            "that expose kappa[i,j] parameters (the built-in arms). A vendor FMU's control "
-            "direction is exactly what the controller does not need to know: leave plant.kappa "
-            "out (the FMU's own gain parameters, if any, go under plant.parameters)"
-        )
     if variable is None:
-        fitting = [n for n, v in variables.items() if v.causality in allowed]
-        close = difflib.get_close_matches(name, fitting, n=4, cutoff=0.4)
-        hint = f"; close: {', '.join(close)}" if close else ""
-        if role.startswith("plant.velocities"):
-            hint += "; for an FMU without velocity outputs give plant.velocity_estimator"
-        raise FmuError(f"{path}: {role}: no variable {name!r}{hint}")
+        raise missing_variable(name, variables, allowed, role, path)
     if fmi2_type(variable) not in types:
         raise FmuError(f"{path}: {role}: {name!r} is {variable.type}, not {' or '.join(types)}")
     if variable.causality not in allowed:

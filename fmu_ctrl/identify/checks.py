@@ -31,6 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from fmu_ctrl.analysis.scenario_design import scenario_gain_bounds
 from fmu_ctrl.fmu.mapping_hints import GearParameter, scale_includes_gear
 from fmu_ctrl.identify.estimate import PoseResponse
 from fmu_ctrl.identify.run import Identification
@@ -181,7 +182,6 @@ def gain_window_check(scenario: Scenario, identified: tuple[float, float]) -> Ch
     from dataclasses import replace
 
     from fmu_ctrl.exceptions import InputError
-    from fmu_ctrl.review.design import scenario_gain_bounds  # python-control: only now
 
     try:
         bounds = scenario_gain_bounds(replace(scenario, inertia_range=identified))

@@ -43,7 +43,7 @@ def test_a_read_only_checkout_caches_in_the_users_cache(
 
 def test_missing_sources_are_a_build_error(tmp_path: Path) -> None:
     with pytest.raises(BuildError, match="the C sources are missing"):
-        c_sources.read_sources([tmp_path / "model.c"])
+        c_sources.read_sources([tmp_path / "two_link_arm.c"])
 
 
 def test_auto_falls_back_to_python_with_one_line_when_nothing_can_be_built(
@@ -53,13 +53,13 @@ def test_auto_falls_back_to_python_with_one_line_when_nothing_can_be_built(
     import json
 
     from fmu_ctrl.scenario.scenario import scenario_from_document
-    from fmu_ctrl.sim import sampled_compiled
+    from fmu_ctrl.sim import loops
 
     document = json.loads((c_sources.CHECKOUT / "scenarios" / "deployed.json").read_text())
     scenario = scenario_from_document(document, c_sources.CHECKOUT / "scenarios" / "x.json", "x")
-    monkeypatch.setattr(sampled_compiled, "compiler_available", lambda: False)
-    monkeypatch.setattr(sampled_compiled, "_FELL_BACK", [])
-    assert sampled_compiled.compiled_controller_chosen(scenario) is False
-    assert sampled_compiled.compiled_controller_chosen(scenario) is False
+    monkeypatch.setattr(loops, "compiler_available", lambda: False)
+    monkeypatch.setattr(loops, "_FELL_BACK", [])
+    assert loops.implementation(scenario) == loops.PYTHON
+    assert loops.implementation(scenario) == loops.PYTHON
     lines = capsys.readouterr().err.strip().splitlines()
     assert len(lines) == 1 and "running the Python controller" in lines[0]

@@ -1,7 +1,7 @@
 """``fmu-ctrl identify``: the inertia range from open-loop pulses, and the mapping checks.
 
 Two plants with a known inertia range: the built-in arm (the exact range is the
-review's, :func:`fmu_ctrl.review.design.builtin_inertia_range`) and the geared
+review's, :func:`fmu_ctrl.analysis.scenario_design.builtin_inertia_range`) and the geared
 vendor arm of ``tests/data/vendor/geared_arm.py``, whose range
 (``M(q) + diag(N_i**2 J_i)``) is computed here from its equations.  Then the
 geared arm mapped wrongly: gear factor left out, degrees read as radians.
@@ -15,9 +15,9 @@ import numpy as np
 import pytest
 from helpers import PAPER, SCENARIOS
 
+from fmu_ctrl.analysis.scenario_design import builtin_inertia_range
 from fmu_ctrl.cli.main import main
 from fmu_ctrl.identify.run import identify
-from fmu_ctrl.review.design import builtin_inertia_range
 from fmu_ctrl.scenario.scenario import load_scenario
 
 TOLERANCE = 0.10  # the issue's bound; measured: ~1e-6 relative on both arms

@@ -4,8 +4,9 @@ import itertools
 
 import pytest
 
+from fmu_ctrl.analysis.gains import linked_gains
+from fmu_ctrl.review.gain_review import review_gains
 from fmu_ctrl.review.plots import pole_map, step_figure
-from fmu_ctrl.review.stability import linked_gains, review_gains
 
 
 @pytest.mark.parametrize("period", [None, 0.01])

@@ -12,7 +12,7 @@ import pytest
 from helpers import ROOT
 
 from fmu_ctrl.cli.main import main
-from fmu_ctrl.review.sampled_check import SampledRun, gain_guard_margin, gain_trace_verdict
+from fmu_ctrl.review.sampled_check import SampledCheck, gain_guard_margin, gain_trace_verdict
 from fmu_ctrl.review.text_report import sampled_run_lines
 
 PAPER = ROOT / "scenarios" / "paper.json"
@@ -125,7 +125,7 @@ def test_gain_guard_margin_is_read_from_the_deployment_block():
 
 
 def test_the_review_says_the_guard_enforces_the_window_and_with_which_margin():
-    run = SampledRun(1e-3, 20.0, (1.44, 274.771), "", status="ok", end_time=20.0, peak=137.0,
+    run = SampledCheck(1e-3, 20.0, (1.44, 274.771), "", status="ok", end_time=20.0, peak=137.0,
                      peak_time=3.0, guard_margin=0.5)  # fmt: skip
     lines = sampled_run_lines(run)
     assert any(
@@ -162,7 +162,7 @@ def test_the_one_sample_delay_halves_k_max_and_fails_the_paper_at_1_ms(tmp_path,
 
 
 def test_one_sample_delay_flag_is_the_scenario_key():
-    from fmu_ctrl.review.design import design_request
+    from fmu_ctrl.review.gains_request import design_request
 
     flagged = design_request(PAPER, period=1e-3, delay=True)
     plain = design_request(PAPER, period=1e-3)
