@@ -45,12 +45,10 @@ CONFINED = {
     "ctypes": frozenset({"fmu", "compiled", "process"}),
 }
 #: Imports that break a rule above and are known: fixed in step 2 of issue 20
-#: (the compiled loops call FMI functions themselves, without a stated seam;
-#: the isolated child flushes C stdio itself).
+#: (the compiled loops call FMI functions themselves, without a stated seam).
 KNOWN_EXCEPTIONS = frozenset({
     ("ctypes", "sim.continuous_compiled"),
     ("ctypes", "sim.sampled_compiled"),
-    ("ctypes", "isolation.child"),
 })  # fmt: skip
 #: A string that is a dotted path into the package.
 MODULE_STRING = re.compile(rf"{PACKAGE}(\.[A-Za-z_][A-Za-z0-9_]*)+")

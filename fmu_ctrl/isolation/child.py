@@ -30,46 +30,31 @@ the parent alone: the parent kills the child and returns the rows as
 go on a second pipe, so ``fmu-ctrl simulate`` can start it before the output
 directory is checked without the FMU being touched before that check.
 
-What the watchdog counts as progress is the child's count of FMU calls
-(:mod:`fmu_ctrl.isolation.heartbeat`, in shared memory), besides its messages; the
-child's start-up (a spawned interpreter importing numpy and scipy, slow on a
-loaded machine) is not counted against ``stall_timeout`` but against
-:data:`STARTUP_TIMEOUT`.  The parent never blocks on the pipe: it reads what
-is there, without waiting, and refuses a message announced larger than
-:data:`MAX_MESSAGE_BYTES` (an FMU writing into the pipe's descriptor).  What
-it reads is data, never code: :mod:`fmu_ctrl.isolation.protocol` (no pickle)
-checks each message's kind, shape and types, and anything else ends the run
-as failed with the rows received before it.  The
-child runs in a process group of its own, killed as a whole at the end (so a
-daemon the FMU forked goes too), and dies with the parent (Linux
-``PR_SET_PDEATHSIG``; elsewhere a thread that watches the parent's pid).
+The watchdog (:mod:`fmu_ctrl.isolation.watchdog`) counts the child's FMU
+calls and messages as progress and reads the pipe without ever blocking on
+it; what it reads is data, never code (:mod:`fmu_ctrl.isolation.protocol`).
+The child's side (:mod:`fmu_ctrl.isolation.runner`) contains what the FMU
+starts: on Linux a keeper process, the subreaper of the FMU's processes,
+closes the descriptors it inherited and does not need, runs the FMU in a
+process of its own and ends every process the FMU started, daemons in new
+sessions included, when the run ends or fmu-ctrl dies (``kill -9`` too).
 """
 
 import copyreg
-import ctypes
-import math
 import multiprocessing
-import multiprocessing.connection
 import os
 import re
-import select
 import shutil
-import signal
-import struct
 import sys
 import tempfile
 import threading
 import time
-import warnings
-from collections.abc import Callable
-from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any
 
-from fmu_ctrl.exceptions import FmuCtrlError, FmuCtrlWarning, FmuError, InputError, SimulationError
 from fmu_ctrl.fmu.preflight import ResolvedFmu, resolve_fmu
-from fmu_ctrl.isolation import protocol
-from fmu_ctrl.isolation.protocol import Message, ProtocolError
+from fmu_ctrl.isolation.runner import child_main
+from fmu_ctrl.isolation.watchdog import _Stream, kill_group, watch
 from fmu_ctrl.process.interrupts import (
     forget_process_group,
     forget_temp_dir,
@@ -77,22 +62,12 @@ from fmu_ctrl.process.interrupts import (
     register_process_group,
     register_temp_dir,
 )
-from fmu_ctrl.process.parent_death import die_with_parent
 from fmu_ctrl.scenario.scenario import Scenario
 from fmu_ctrl.sim.recording import ColumnLayout, SimulationResult, extra_columns, rows_to_array
 from fmu_ctrl.sim.status import INTERRUPTED_MESSAGE, Progress, RunStatus
 
 #: Default seconds without any report from the child before the watchdog kills it.
 DEFAULT_STALL_TIMEOUT = 60.0
-
-#: How often the parent wakes up to check the child and the clocks [s].
-POLL_INTERVAL = 0.1
-
-#: Seconds a child may take from its start to its first sign of life (not counted as a stall).
-STARTUP_TIMEOUT = 300.0
-
-#: Largest message the parent accepts from the child (rows and the final result are far smaller).
-MAX_MESSAGE_BYTES = 64 * 1024 * 1024
 
 
 def read_only_mapping(items: dict[str, Any]) -> MappingProxyType:
@@ -103,19 +78,6 @@ def read_only_mapping(items: dict[str, Any]) -> MappingProxyType:
 # Scenario holds read-only mappings (MappingProxyType), which pickle cannot
 # handle (the type is not importable by name): send them as plain dicts.
 copyreg.pickle(MappingProxyType, lambda proxy: (read_only_mapping, (dict(proxy),)))
-
-
-@dataclass
-class _Stream:
-    """What the parent has received from the child so far."""
-
-    rows: list[list[float]] = field(default_factory=list)
-    time: float = 0.0
-    result: SimulationResult | None = None
-    error: FmuCtrlError | None = None
-    started: bool = False  # the child has shown a sign of life
-    buffer: bytearray = field(default_factory=bytearray)
-    row_width: int | None = None  # the values of each row (that of the first)
 
 
 def simulate_isolated(
@@ -224,7 +186,16 @@ class IsolatedChild:
         self.calls = context.RawValue("Q", 0)  # FMU calls made by the child: the progress
         self.child = context.Process(
             target=child_main,
-            args=(self.scenario, self.fmu, sender, go, self.workdir, self.calls, os.getpid()),
+            args=(
+                self.scenario,
+                self.fmu,
+                sender,
+                go,
+                self.workdir,
+                self.calls,
+                os.getpid(),
+                self.method == "fork",
+            ),
             name="fmu-ctrl-fmu",
             daemon=True,
         )
@@ -292,311 +263,6 @@ class IsolatedChild:
             # A killed child cannot remove its extracted FMU: its temp folder is this one.
             shutil.rmtree(self.workdir, ignore_errors=True)
             forget_temp_dir(self.workdir)
-
-
-def child_main(
-    scenario: Scenario,
-    fmu: ResolvedFmu,
-    sender: multiprocessing.connection.Connection,
-    go: multiprocessing.connection.Connection,
-    workdir: str,
-    calls: Any,
-    parent: int,
-) -> None:
-    """Body of the child process: wait for the go, simulate, stream rows and time to the parent.
-
-    Parameters
-    ----------
-    scenario : Scenario
-    fmu : ResolvedFmu
-        The plant FMU as the parent resolved it.
-    sender : Connection
-        Writing end of the pipe to the parent.
-    go : Connection
-        Reading end of the parent's go; end of file (the parent gave up) runs nothing.
-    workdir : str
-        Folder for the child's temporary files (the parent removes it).
-    calls : multiprocessing RawValue
-        Shared counter of FMU calls (the watchdog's progress).
-    parent : int
-        Pid of the parent, to die with it.
-    """
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # interrupts are the parent's to handle
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)  # a forked child inherits the parent's handler
-    os.setpgid(0, 0)  # a group of its own: killed as a whole, daemons an FMU forks included
-    die_with_parent(parent)
-    fresh_fault_handler()
-    tempfile.tempdir = workdir
-    from fmu_ctrl.isolation.heartbeat import heartbeat
-    from fmu_ctrl.sim.master import simulate
-
-    # Only now does the stall clock start: imports are start-up, FMU calls are progress.
-    sender.send_bytes(protocol.encode_started())
-    try:
-        go.recv()
-    except EOFError:  # the parent gave up before the run (e.g. an unusable output folder)
-        return
-    go.close()
-
-    report_time = time_reporter(sender)
-    forward_warnings(sender)
-    try:
-        with heartbeat(scenario.simulation.limits.max_wall_time, calls):
-            result = simulate(
-                scenario,
-                report_time,
-                on_row=lambda row: sender.send_bytes(protocol.encode_row(row)),
-                fmu=fmu,
-            )
-    except Exception as exc:  # noqa: BLE001 - fmu-ctrl's errors, bugs, loader failures alike
-        sender.send_bytes(protocol.encode_error(*error_message(exc)))
-    else:
-        # The parent holds every row already: the result travels without them.
-        sender.send_bytes(protocol.encode_result(result))
-    sender.close()
-    flush_c_streams()
-
-
-def error_message(exc: Exception) -> tuple[bool, str]:
-    """Return what the ``error`` message of a failed run says: whether it is bad input, one line."""
-    if isinstance(exc, FmuCtrlError):
-        return (isinstance(exc, InputError), str(exc))
-    # A bug or a loader failure: one line, not a traceback.
-    return (False, one_line(f"{type(exc).__name__}: {exc}"))
-
-
-def time_reporter(sender: multiprocessing.connection.Connection) -> Callable[[float], None]:
-    """Return the run's time callback: it sends each new time to the parent, a repeat not."""
-    last = [-math.inf]
-
-    def report_time(t: float) -> None:
-        if t != last[0]:
-            last[0] = t
-            sender.send_bytes(protocol.encode_time(t))
-
-    return report_time
-
-
-def forward_warnings(sender: multiprocessing.connection.Connection) -> None:
-    """Send fmu-ctrl's warnings to the parent from now on; others go to the handler in place."""
-    # fmu-ctrl's warnings (a suspicious mapping at the start) are the parent's to print.
-    warnings.simplefilter("always", FmuCtrlWarning)
-    default = warnings.showwarning
-
-    def forward(message: Warning | str, category: type[Warning], *rest: Any) -> None:
-        if issubclass(category, FmuCtrlWarning):
-            sender.send_bytes(protocol.encode_warning(str(message)))
-        else:
-            default(message, category, *rest)
-
-    warnings.showwarning = forward
-
-
-def fresh_fault_handler() -> None:
-    """Leave the fault handler as a fresh interpreter would have it (a fork inherits it).
-
-    A fatal signal in the FMU is reported by the parent on one line; Python's
-    dump of the child's threads appears only where the user asked for it
-    (``PYTHONFAULTHANDLER``, ``-X faulthandler``), as with a spawned child.
-    """
-    import faulthandler
-
-    if not (os.environ.get("PYTHONFAULTHANDLER") or "faulthandler" in sys._xoptions):
-        faulthandler.disable()
-
-
-def flush_c_streams() -> None:
-    """Flush the C library's stdio buffers (what an FMU printed): a forked child ends in _exit."""
-    sys.stdout.flush()
-    sys.stderr.flush()
-    try:
-        ctypes.CDLL(None).fflush(None)
-    except (OSError, AttributeError):  # no such symbol here (Windows): spawned children exit
-        pass
-
-
-def one_line(text: str) -> str:
-    """Return `text` on one line (newlines and other control characters escaped)."""
-    from fmu_ctrl.outputs.echo import quote_text
-
-    return quote_text(text)
-
-
-def watch(
-    child: Any,
-    receiver: multiprocessing.connection.Connection,
-    stream: _Stream,
-    progress: Progress | None,
-    stall_timeout: float,
-    hard_limit: float,
-    calls: Any = None,
-    startup_timeout: float = STARTUP_TIMEOUT,
-) -> tuple[RunStatus, str]:
-    """Collect the child's reports until it finishes, dies or the watchdog fires.
-
-    Progress is any message from the child or a change of its FMU-call count
-    `calls`; the stall clock starts at the child's first sign of life.
-
-    Returns
-    -------
-    status : RunStatus
-    message : str
-        ``(RunStatus.OK, "")`` when the child delivered its result or error, else
-        ``(RunStatus.FAILED, why)``.
-    """
-    started = last_progress = time.perf_counter()
-    seen_calls = calls.value if calls is not None else 0
-    fd = receiver.fileno()
-    while True:
-        try:
-            messages, closed = read_available(fd, stream.buffer, POLL_INTERVAL, stream.row_width)
-        except MalformedMessage as exc:
-            kill_group(child)
-            # What arrived whole before the garbage (in the same read) is the child's: keep it.
-            for message in exc.messages:
-                take(message, stream, progress)
-            return RunStatus.FAILED, f"{exc}: killed the FMU process at t = {stream.time:.6g} s"
-        now = time.perf_counter()
-        for message in messages:
-            stream.started = True
-            last_progress = now
-            if take(message, stream, progress):
-                return RunStatus.OK, ""
-        if calls is not None and calls.value != seen_calls:
-            seen_calls, last_progress, stream.started = calls.value, now, True
-        if closed or (not messages and not child.is_alive()):
-            return RunStatus.FAILED, death_message(child, stream.time)
-        # Checked on every pass: a child that never stops reporting must not starve it.
-        if stream.started and now - last_progress > stall_timeout:
-            kill_group(child)
-            return RunStatus.FAILED, (
-                f"no progress for {stall_timeout:g} s: watchdog killed the FMU process "
-                f"at t = {stream.time:.6g} s"
-            )
-        if not stream.started and now - started > startup_timeout:
-            kill_group(child)
-            return RunStatus.FAILED, f"the FMU process did not start within {startup_timeout:g} s"
-        if now - started > hard_limit:
-            kill_group(child)
-            return RunStatus.FAILED, (
-                f"still running {hard_limit:g} s after the start: watchdog killed the FMU "
-                f"process at t = {stream.time:.6g} s"
-            )
-
-
-class MalformedMessage(Exception):
-    """The pipe carried something the child's sender cannot have written.
-
-    Attributes
-    ----------
-    messages : list
-        The whole messages read ahead of the malformed one: rows the child did
-        send, which the run keeps.
-    """
-
-    def __init__(self, text: str, messages: list[Message]) -> None:
-        super().__init__(text)
-        self.messages = messages
-
-
-def read_available(
-    fd: int, buffer: bytearray, timeout: float, row_width: int | None = None
-) -> tuple[list[Message], bool]:
-    """Read what the pipe holds (waiting at most `timeout`); return whole messages and EOF.
-
-    Parses the framing of :meth:`multiprocessing.connection.Connection.send_bytes`
-    (a big-endian length, then the payload) without ever blocking on a
-    partial message, so the watchdog keeps running whatever arrives, and
-    checks each payload (:func:`fmu_ctrl.isolation.protocol.decode`: data
-    only, nothing unpickled).  `row_width` is the width of the rows received
-    before; every row must have the width of the first.
-
-    Raises
-    ------
-    MalformedMessage
-        For a length above :data:`MAX_MESSAGE_BYTES` or a payload that is no message.
-    """
-    closed = False
-    ready, _, _ = select.select([fd], [], [], timeout)
-    if ready:
-        chunk = os.read(fd, 1 << 20)
-        closed = not chunk
-        buffer += chunk
-    messages = []
-    while len(buffer) >= 4:
-        (size,) = struct.unpack("!i", buffer[:4])
-        header = 4
-        if size == -1 and len(buffer) >= 12:
-            (size,) = struct.unpack("!Q", buffer[4:12])
-            header = 12
-        elif size == -1:
-            break
-        if size < 0 or size > MAX_MESSAGE_BYTES:
-            raise MalformedMessage(
-                f"malformed message on the pipe ({size} bytes announced, limit "
-                f"{MAX_MESSAGE_BYTES >> 20} MiB)",
-                messages,
-            )
-        if len(buffer) < header + size:
-            break
-        payload = bytes(buffer[header : header + size])
-        del buffer[: header + size]
-        try:
-            message = protocol.decode(payload, row_width)
-        except ProtocolError as exc:
-            raise MalformedMessage(f"malformed message on the pipe ({exc})", messages) from None
-        if message.kind == "row":
-            row_width = len(message.value)
-        messages.append(message)
-    return messages, closed
-
-
-def kill_group(child: Any) -> None:
-    """Kill the child and every process in its group (daemons an FMU forked)."""
-    pid = getattr(child, "pid", None)
-    if isinstance(pid, int) and pid > 0:
-        try:
-            os.killpg(pid, signal.SIGKILL)
-        except OSError:  # already gone, or the group was never made
-            pass
-    child.kill()
-
-
-def take(message: Message, stream: _Stream, progress: Progress | None) -> bool:
-    """Record one checked report from the child; return whether it was the last one."""
-    kind = message.kind
-    if kind == "row":
-        stream.rows.append(message.value)
-        stream.row_width = len(message.value)
-    elif kind == "time":
-        stream.time = message.value
-        if progress is not None:
-            progress(stream.time)
-    elif kind == "warning":
-        warnings.warn(message.value, FmuCtrlWarning, stacklevel=2)
-    elif kind == "result":
-        fields = dict(message.value)
-        names = fields.pop("columns")
-        stream.result = SimulationResult(data=rows_to_array(stream.rows, names), **fields)
-        return True
-    elif kind == "error":
-        is_input, text = message.value
-        stream.error = FmuError(text) if is_input else SimulationError(text)
-        return True
-    return False
-
-
-def death_message(child: Any, t: float) -> str:
-    """Return how the child ended, e.g. ``FMU process killed by signal SIGSEGV at t = 1 s``."""
-    child.join(5.0)
-    code = child.exitcode
-    if code is not None and code < 0:
-        try:
-            name = signal.Signals(-code).name
-        except ValueError:
-            name = f"signal {-code}"
-        return f"FMU process killed by signal {name} at t = {t:.6g} s"
-    return f"FMU process exited with status {code} before reporting a result at t = {t:.6g} s"
 
 
 def stop_child(child: Any, grace: float) -> None:

@@ -18,7 +18,8 @@ Anything else (another kind, a row of another width than the first, a result
 whose fields do not have their types) is :class:`ProtocolError`; the parent
 then ends the run as failed and keeps the rows it has.  The framing around a
 message (a length header) is :mod:`multiprocessing.connection`'s, read by
-:func:`fmu_ctrl.isolation.child.read_available`.
+:func:`fmu_ctrl.isolation.watchdog.read_available`.  A child whose pipe is gone (the FMU
+closed its descriptor) cannot send anything: it ends with :data:`LOST_PIPE_STATUS`.
 """
 
 import dataclasses
@@ -44,6 +45,9 @@ MAX_TEXT = 64 * 1024
 COLUMN_NAME = re.compile(r"\A[^\x00-\x1f\x7f]{1,256}\Z")
 
 STARTED, ROW, TIME, WARNING, ERROR, RESULT = b"s", b"r", b"t", b"w", b"e", b"x"
+
+#: Exit status of a child whose pipe to the parent is gone (the FMU closed or reused it).
+LOST_PIPE_STATUS = 113
 
 
 class ProtocolError(Exception):

@@ -17,16 +17,17 @@ import time
 PR_SET_PDEATHSIG = 1
 
 
-def die_with_parent(parent: int) -> None:
+def die_with_parent(parent: int, signum: int = signal.SIGKILL) -> None:
     """Make this process end when `parent`, which must be its parent now, ends.
 
-    On Linux ``prctl(PR_SET_PDEATHSIG, SIGKILL)``, through the C library the
+    On Linux ``prctl(PR_SET_PDEATHSIG, signum)`` (a process that must clean up
+    first asks for SIGTERM and handles it), through the C library the
     interpreter is linked with (``CDLL(None)``: ``ctypes.util.find_library``
     would run ``ldconfig`` in a subprocess); elsewhere a thread that watches
     the parent's pid.  Exits at once if `parent` is gone already.
     """
     if sys.platform.startswith("linux"):
-        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signum, 0, 0, 0)
     else:
         threading.Thread(target=watch_parent, args=(parent,), daemon=True).start()
     if os.getppid() != parent:  # the parent died before the request took effect

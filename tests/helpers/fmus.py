@@ -50,6 +50,8 @@ FAULTS = (
     "fork",
     "chdir",
     "pickle",
+    "daemon",
+    "close_fds",
 )
 INTERFACE = {
     "me": '  <ModelExchange modelIdentifier="FaultPlant"/>',

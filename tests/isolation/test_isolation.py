@@ -15,7 +15,8 @@ from helpers import PAPER, cli_env, run_cli
 from helpers.fault_runs import fault_scenario
 
 from fmu_ctrl.isolation import protocol
-from fmu_ctrl.isolation.child import IsolatedChild, _Stream, watch
+from fmu_ctrl.isolation.child import IsolatedChild
+from fmu_ctrl.isolation.watchdog import _Stream, watch
 from fmu_ctrl.scenario.scenario import load_scenario
 
 
@@ -178,7 +179,7 @@ def test_a_child_never_given_the_go_is_removed_and_runs_nothing(tmp_path, fault_
 
 def test_whole_messages_ahead_of_garbage_in_one_read_are_kept():
     """Rows that reached the pipe before a stray 1 GiB header survive it (same read)."""
-    from fmu_ctrl.isolation.child import MalformedMessage, read_available
+    from fmu_ctrl.isolation.watchdog import MalformedMessage, read_available
 
     rows = [[0.01 * k, 1.0] for k in range(3)]
     payloads = [protocol.encode_row(row) for row in rows]
@@ -201,7 +202,7 @@ def framed(*payloads: bytes) -> bytes:
 
 def read_garbage(data: bytes):
     """Feed `data` to the parent's reader; return the MalformedMessage it raises."""
-    from fmu_ctrl.isolation.child import MalformedMessage, read_available
+    from fmu_ctrl.isolation.watchdog import MalformedMessage, read_available
 
     reader, writer = os.pipe()
     try:

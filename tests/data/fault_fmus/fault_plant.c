@@ -25,6 +25,11 @@
  *   FAULT_CHDIR             fmi2Instantiate changes the working directory to / (from t = 0)
  *   FAULT_PICKLE            writes a framed pickle into every writable pipe of the process:
  *                           unpickled, it would create the file $FAULT_PLANT_MARKER
+ *   FAULT_DAEMON            fmi2Instantiate starts a daemon the classic way (fork, setsid,
+ *                           fork again): in a session of its own, keeping every descriptor,
+ *                           sleeping forever, its pid in $FAULT_PLANT_PID_FILE (from t = 0);
+ *                           from FAULT_TIME on every call loops forever
+ *   FAULT_CLOSE_FDS         closes every descriptor from 3 up (the isolation pipe), then behaves
  *
  * A wrong GUID needs no code: the test suite writes a modelDescription.xml
  * whose GUID differs from FAULT_GUID below, and fmi2Instantiate refuses it.
@@ -41,6 +46,7 @@
 
 #include <fcntl.h>
 #include <sys/stat.h>
+#include <sys/wait.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -60,6 +66,8 @@
 #define FAULT_FORK 11
 #define FAULT_CHDIR 12
 #define FAULT_PICKLE 13
+#define FAULT_DAEMON 14
+#define FAULT_CLOSE_FDS 15
 
 #ifndef FAULT
 #define FAULT FAULT_NONE
@@ -172,13 +180,53 @@ static void misbehave(Instance *inst)
         say(inst, fmi2OK, "injected fault: dereferencing NULL");
         *nowhere = 1;
     }
-    if (FAULT == FAULT_HANG) {
+    if (FAULT == FAULT_CLOSE_FDS && !inst->garbage_sent) {
+        int fd;
+        inst->garbage_sent = 1;
+        for (fd = 3; fd < 1024; fd++) {
+            close(fd);
+        }
+    }
+    if (FAULT == FAULT_HANG || FAULT == FAULT_DAEMON) {
         volatile unsigned long spin = 0;
         say(inst, fmi2OK, "injected fault: looping forever");
         for (;;) {
             spin++;
         }
     }
+}
+
+/* The pid of this process into $FAULT_PLANT_PID_FILE, if set. */
+static void write_pid_file(void)
+{
+    const char *pid_file = getenv("FAULT_PLANT_PID_FILE");
+    FILE *f = pid_file != NULL ? fopen(pid_file, "w") : NULL;
+
+    if (f != NULL) {
+        fprintf(f, "%ld\n", (long)getpid());
+        fclose(f);
+    }
+}
+
+/* A daemon as daemon(3) makes one, minus the closing of descriptors: fork, setsid, fork. */
+static void start_daemon(void)
+{
+    pid_t first = fork();
+
+    if (first != 0) {
+        if (first > 0) {
+            (void)waitpid(first, NULL, 0);
+        }
+        return;
+    }
+    (void)setsid();
+    if (fork() == 0) {
+        write_pid_file();
+        for (;;) {
+            pause();
+        }
+    }
+    _exit(0);
 }
 
 static void compute(Instance *inst)
@@ -240,13 +288,11 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid,
     if (FAULT == FAULT_CHDIR) {
         (void)!chdir("/");
     }
+    if (FAULT == FAULT_DAEMON) {
+        start_daemon();
+    }
     if (FAULT == FAULT_FORK && fork() == 0) {
-        const char *pid_file = getenv("FAULT_PLANT_PID_FILE");
-        FILE *f = pid_file != NULL ? fopen(pid_file, "w") : NULL;
-        if (f != NULL) {
-            fprintf(f, "%ld\n", (long)getpid());
-            fclose(f);
-        }
+        write_pid_file();
         for (;;) {
             pause();
         }
