@@ -16,7 +16,7 @@ work (no scenario read, no FMU loaded):
   until both are done;
 - ``draw 7 on 2``: a warm worker (matplotlib loaded, every figure rehearsed)
   drawing and writing the paper run's seven PNG files the way the figure
-  worker does (:func:`fmu_ctrl.outputs.figure_worker.render`: this process and one
+  worker does (:func:`fmu_ctrl.outputs.figure_process.render`: this process and one
   forked helper sharing a queue).
 
 ``floor`` = interpreter start + both at once + draw 7 on 2, next to the
@@ -44,7 +44,7 @@ from pathlib import Path
 sys.path.insert(0, {benchmarks!r})
 from figures import read_results
 from fmu_ctrl.outputs import plots
-from fmu_ctrl.outputs.figure_worker import render
+from fmu_ctrl.outputs.figure_process import render
 data = read_results(Path({results!r}))
 sheet, labels = plots.Sheet(), plots.RunLabels("paper")
 plots.rehearse(sheet, list(data.dtype.names), float(data["time"][-1]), labels, ("png",), 110.0,

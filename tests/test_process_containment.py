@@ -53,7 +53,7 @@ def test_a_setsid_daemon_of_the_fmu_neither_holds_up_the_figures_nor_outlives_th
 def figure_worker_stdin(mark: str) -> str:
     """Return the pipe (``pipe:[inode]``) on the marked figure worker's standard input."""
     for pid in processes_marked(mark):
-        if b"fmu_ctrl.outputs.figure_worker" in process_table().get(pid, (0, b""))[1]:
+        if b"fmu_ctrl.outputs.figure_process" in process_table().get(pid, (0, b""))[1]:
             return os.readlink(f"/proc/{pid}/fd/0")
     return ""
 

@@ -14,12 +14,8 @@ from helpers import PAPER
 from fmu_ctrl import simulate
 from fmu_ctrl.exceptions import FmuCtrlWarning
 from fmu_ctrl.outputs.directory import MANIFEST_NAME, OutputDirectory, OutputWriteError
-from fmu_ctrl.outputs.figure_worker import (
-    FigureFailed,
-    figure_worker_for,
-    own_open_files,
-    render_request,
-)
+from fmu_ctrl.outputs.figure_process import own_open_files
+from fmu_ctrl.outputs.figure_worker import FigureFailed, figure_worker_for, render_request
 from fmu_ctrl.outputs.plots import FIGURE_STEMS
 from fmu_ctrl.outputs.write import write_outputs
 from fmu_ctrl.scenario.scenario import load_scenario
