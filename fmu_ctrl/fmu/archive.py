@@ -236,12 +236,12 @@ def refuse_file_and_folder(path: Path, entries: list[zipfile.ZipInfo]) -> None:
     files = {info.filename for info in entries if not info.is_dir()}
     for info in entries:
         parts = PurePosixPath(info.filename).parts
-        for depth in range(1, len(parts)):
+        # A folder entry ("x/") names its own folder too: "x" as a file cannot be both.
+        for depth in range(1, len(parts) + info.is_dir()):
             folder = "/".join(parts[:depth])
             if folder in files:
-                raise unusable(
-                    path, f"{folder!r} is a file and also the folder of {info.filename!r}"
-                )
+                what = "a folder entry" if folder == info.filename.rstrip("/") else "the folder of"
+                raise unusable(path, f"{folder!r} is a file and also {what} {info.filename!r}")
 
 
 def unusable(path: Path, reason: str) -> FmuError:

@@ -89,6 +89,9 @@ def test_too_many_entries_are_refused(tmp_path, fault_fmu, capsys):
         pytest.param({"resources": b"a file", "resources/x": b"and a folder"},
                      "'resources' is a file and also the folder of 'resources/x'",
                      id="file-and-folder"),
+        pytest.param({"resources/x": b"a file", "resources/x/": b""},
+                     "'resources/x' is a file and also a folder entry 'resources/x/'",
+                     id="file-and-folder-entry"),
         pytest.param({"resources/" + "n" * 300: b"x"},
                      "a name component longer than 255 bytes", id="300-character-name"),
         pytest.param({"resources/a\n[ok]": b"x"}, "control character in the name",
@@ -100,6 +103,9 @@ def test_names_that_cannot_be_extracted_are_refused(tmp_path, fault_fmu, capsys,
     status, line = validate_line(fault_scenario(tmp_path, fmu), capsys)
     assert status == 2 and line.count("\n") == 1
     assert line.startswith(f"fmu-ctrl: error: {fmu}: not a usable FMU: ") and reason in line
+    # simulate refuses it with the same line, before extracting anything
+    assert main(["simulate", str(fault_scenario(tmp_path, fmu)), "--quiet"]) == 2
+    assert capsys.readouterr().err == line
 
 
 def library_without_fmi2_symbols(tmp_path: Path) -> bytes:
