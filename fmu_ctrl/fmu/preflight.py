@@ -92,8 +92,30 @@ def parsed_model_description(path: Path) -> ModelDescription:
     try:
         return read_model_description(str(path), validate=True)
     except Exception as exc:  # fmpy raises bare Exception and lxml/zipfile errors
-        first_line = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise FmuError(f"{path}: not a usable FMU: {first_line}") from None
+        raise FmuError(f"{path}: not a usable FMU: {reason_on_one_line(exc)}") from None
+
+
+#: Most of fmpy's problem lines kept in a one-line reason (the rest are counted).
+MAX_PROBLEMS = 5
+
+
+def reason_on_one_line(exc: Exception) -> str:
+    """Return fmpy's message on one line: its heading and the problems it lists below it.
+
+    fmpy's validation error is a heading ("Failed to validate
+    modelDescription.xml:") with one problem per following line; the reason
+    is in those lines.  Control characters are escaped (the text is the FMU's).
+    """
+    printable = "".join(c if c.isprintable() or c == "\n" else " " for c in str(exc))
+    lines = [" ".join(line.split()) for line in printable.splitlines()]
+    lines = [line for line in lines if line]
+    if not lines:
+        return type(exc).__name__
+    head, problems = lines[0], [line.removeprefix("- ") for line in lines[1:]]
+    shown = "; ".join(problems[:MAX_PROBLEMS])
+    if len(problems) > MAX_PROBLEMS:
+        shown += f"; and {len(problems) - MAX_PROBLEMS} more"
+    return f"{head} {shown}" if shown else head
 
 
 @dataclass(frozen=True)

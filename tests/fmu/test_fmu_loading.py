@@ -154,3 +154,19 @@ def test_nothing_is_called_after_fmi2_fatal(tmp_path, fault_fmu, capsys, place):
     assert "fmi2GetDerivatives failed with status 4 (fatal)" in summary["message"]
     assert err.splitlines()[0] == f"fmu-ctrl: failed: {summary['message']}"
     assert 0.9 < rows[-1][0] <= 1.0
+
+
+def test_a_model_description_error_keeps_fmpys_reason_on_one_line(tmp_path, fault_fmu, capsys):
+    """fmpy says 'Failed to validate modelDescription.xml:' and the problems on the next lines."""
+    with zipfile.ZipFile(fault_fmu("none")) as archive:
+        xml = archive.read("modelDescription.xml").decode()
+    # der(x[1]) claims to be the derivative of variable 70, which does not exist.
+    broken = xml.replace('<Real derivative="7"/>', '<Real derivative="70"/>')
+    entries = {"modelDescription.xml": broken.encode()}
+    fmu = rezip(fault_fmu("none"), tmp_path / "broken.fmu", entries)
+    status, line = validate_line(fault_scenario(tmp_path, fmu), capsys)
+    assert status == 2 and line.count("\n") == 1
+    assert line.startswith(f"fmu-ctrl: error: {fmu}: not a usable FMU: Failed to validate ")
+    assert "derivative" in line.split("Failed to validate modelDescription.xml:", 1)[1]
+    assert main(["simulate", str(fault_scenario(tmp_path, fmu)), "--quiet"]) == 2
+    assert capsys.readouterr().err == line
