@@ -54,7 +54,7 @@ from fmu_ctrl.fmu.preflight import (
     resolve_fmu,
     variable_by_name,
 )
-from fmu_ctrl.isolation.heartbeat import beat
+from fmu_ctrl.isolation.heartbeat import beat, busy
 from fmu_ctrl.outputs.echo import quote_text
 from fmu_ctrl.process.interrupts import forget_temp_dir, masked, register_temp_dir
 from fmu_ctrl.scenario.scenario import CO_SIMULATION, MODEL_EXCHANGE, PlantConfig, Signal
@@ -290,7 +290,8 @@ class PlantFMU:
         self._unzipdir = tempfile.mkdtemp(prefix="fmu-ctrl-")
         register_temp_dir(self._unzipdir)  # removed even on a third interrupt's hasty exit
         try:
-            extract(str(self.path), unzipdir=self._unzipdir)
+            with busy():  # no FMU call, but progress: the watchdog must not take it for a stall
+                extract(str(self.path), unzipdir=self._unzipdir)
         except (OSError, ValueError, zipfile.BadZipFile) as exc:
             raise FmuError(f"{self.path}: cannot extract: {loader_reason(exc, '')}") from None
         binaries = Path(self._unzipdir, "binaries")

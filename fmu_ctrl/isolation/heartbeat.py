@@ -13,9 +13,15 @@ when a :class:`Heartbeat` is installed:
   within one co-simulation period of a million substeps: past the deadline it
   raises :class:`WallTimeLimitReached`, which ends the run as ``diverged``.
 
-Without an installed heartbeat :func:`beat` does nothing (library callers).
+Work that makes no FMU call but is bounded, extracting a large FMU, runs
+inside :func:`busy`: a thread counts for it, so the watchdog does not take
+it for a stall (the archive check bounds what extraction may write, and the
+watchdog's hard limit still holds).
+
+Without an installed heartbeat :func:`beat` and :func:`busy` do nothing (library callers).
 """
 
+import threading
 import time
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -25,6 +31,9 @@ from fmu_ctrl.exceptions import SimulationError
 
 #: Calls between two looks at the clock (reading it costs more than counting).
 CLOCK_EVERY = 16
+
+#: Seconds between two counts while :func:`busy` work runs.
+BUSY_TICK = 0.05
 
 
 class WallTimeLimitReached(SimulationError):
@@ -55,6 +64,13 @@ class Heartbeat:
             self.shared.value = self.count
         if (calls > 1 or self.count % CLOCK_EVERY == 0) and time.perf_counter() > self.deadline:
             raise WallTimeLimitReached(f"wall-time limit of {self.max_wall_time:g} s reached")
+
+    def count_while(self, done: threading.Event) -> None:
+        """Thread body: count every :data:`BUSY_TICK` seconds until `done` is set."""
+        while not done.wait(BUSY_TICK):
+            self.count += 1
+            if self.shared is not None:
+                self.shared.value = self.count
 
 
 _CURRENT: Heartbeat | None = None
@@ -88,3 +104,25 @@ def heartbeat(max_wall_time: float, shared: Any = None) -> Iterator[Heartbeat]:
         yield _CURRENT
     finally:
         _CURRENT = previous
+
+
+@contextmanager
+def busy() -> Iterator[None]:
+    """Count progress for the block, which makes no FMU call (extraction); nothing if no heartbeat.
+
+    Yields
+    ------
+    None
+    """
+    current = _CURRENT
+    if current is None:
+        yield
+        return
+    done = threading.Event()
+    counter = threading.Thread(target=current.count_while, args=(done,), daemon=True)
+    counter.start()
+    try:
+        yield
+    finally:
+        done.set()
+        counter.join()

@@ -216,6 +216,8 @@ def take(message: Message, stream: _Stream, progress: Progress | None) -> bool:
     if kind == "row":
         stream.rows.append(message.value)
         stream.row_width = len(message.value)
+        # Time reports may be sparse (every 256 control periods): a row is news too.
+        stream.time = max(stream.time, message.value[0])
     elif kind == "time":
         stream.time = message.value
         if progress is not None:
