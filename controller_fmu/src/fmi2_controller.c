@@ -204,6 +204,10 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
                       cd->scratch);
         npid_advance(N_STATE, h, cd->xi, cd->dxi);
     }
+    status = sampled_step_end(inst, t, cd->xi, N_STATE);
+    if (status != fmi2OK) {
+        return status;
+    }
     cd->samples++;
     inst->time = t + h;
     return fmi2OK;

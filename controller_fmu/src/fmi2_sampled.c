@@ -8,6 +8,7 @@
 #include <math.h>
 #include <stddef.h>
 
+#include "controller_api.h"
 #include "controller_description.h"
 #include "fmi2_instance.h"
 #include "fmi2_sampled.h"
@@ -60,6 +61,27 @@ fmi2Status sampled_step_begin(Instance *inst, fmi2Real current, fmi2Real step, d
     } else {
         npid_reference(sampled_reference(inst), *t, terms + NPID_T_Q_REF(N_JOINTS),
                        terms + NPID_T_QD_REF(N_JOINTS));
+    }
+    return fmi2OK;
+}
+
+fmi2Status sampled_step_end(Instance *inst, double t, const double *state, int n_state)
+{
+    size_t i;
+    int k;
+
+    for (i = 0; i < N_VARIABLES; i++) {
+        if (controller_variables[i].causality == CAUSALITY_OUTPUT && !isfinite(inst->r[i])) {
+            return fail(inst, "fmi2DoStep", "output %s is not finite at t = %g (q = %g, qd = %g: "
+                        "inputs this large overflow the controller)", controller_variables[i].name,
+                        t, inst->r[VR_Q], inst->r[VR_QD]);
+        }
+    }
+    for (k = 0; k < n_state; k++) {
+        if (!isfinite(state[k])) {
+            return fail(inst, "fmi2DoStep", "controller state %d is not finite after t = %g "
+                        "(inputs this large overflow the controller)", k + 1, t);
+        }
     }
     return fmi2OK;
 }

@@ -210,3 +210,23 @@ def test_the_layer_is_off_and_its_parameters_there_without_a_deployment_block(ex
     starts = {v.name: v.start for v in read_model_description(str(exported[1])).modelVariables}
     assert starts["deployment"] == "false" and float(starts["k_max"]) == 0.0
     assert float(starts["u_max[1]"]) == 0.0 and int(starts["anti_windup"]) == 3
+
+
+@pytest.mark.parametrize("extreme", [1e300, -1e300, 1e154])
+def test_finite_extreme_inputs_are_an_error_not_a_nan_command(exported, tmp_path, capsys, extreme):
+    """q, qd finite but so large that the law overflows: fmi2Error and a log line, never u = NaN."""
+    scenario, fmu, _ = exported
+    md = read_model_description(str(fmu))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    n = scenario.joints
+    slave = instance(fmu, tmp_path)
+    slave.instantiate()
+    slave.setupExperiment(startTime=0.0)
+    slave.enterInitializationMode()
+    slave.exitInitializationMode()
+    inputs = [vr[f"{name}[{i}]"] for name in ("q", "qd") for i in range(1, n + 1)]
+    slave.setReal(inputs, [extreme] * (2 * n))
+    with pytest.raises(Exception, match="fmi2DoStep"):
+        slave.doStep(0.0, H)
+    assert "not finite" in capsys.readouterr().out  # an output or the next state
+    slave.freeInstance()
