@@ -55,20 +55,23 @@ def build_parser() -> argparse.ArgumentParser:
 
 @contextmanager
 def warnings_as_lines() -> Iterator[None]:
-    """Print fmu-ctrl's warnings as ``fmu-ctrl: warning: ...`` lines on stderr, every time.
+    """Print warnings as ``fmu-ctrl: warning: ...`` lines on stderr: fmu-ctrl's every time.
 
-    Other warnings keep Python's format.  "always": a warning repeated in a
-    later run of the same process (tests, a notebook) is still shown.
+    A library's (numpy, scipy) is one such line too, never Python's format
+    (:mod:`fmu_ctrl.process.library_warnings`).  "always": a warning of
+    fmu-ctrl's repeated in a later run of the same process (tests, a
+    notebook) is still shown.
     """
+    from fmu_ctrl.process.library_warnings import library_warning_text
+
     with warnings.catch_warnings():
         warnings.simplefilter("always", FmuCtrlWarning)
-        default = warnings.showwarning
 
         def show(message, category, filename, lineno, file=None, line=None) -> None:  # noqa: ANN001
-            if issubclass(category, FmuCtrlWarning):
-                print(f"fmu-ctrl: warning: {quote_text(str(message))}", file=sys.stderr)
-            else:
-                default(message, category, filename, lineno, file, line)
+            text = str(message)
+            if not issubclass(category, FmuCtrlWarning):
+                text = library_warning_text(message, category)
+            print(f"fmu-ctrl: warning: {quote_text(text)}", file=sys.stderr)
 
         warnings.showwarning = show
         yield

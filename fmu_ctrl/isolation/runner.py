@@ -34,6 +34,7 @@ from fmu_ctrl.fmu.preflight import ResolvedFmu
 from fmu_ctrl.isolation import protocol
 from fmu_ctrl.process import containment
 from fmu_ctrl.process.c_stdio import flush_c_streams
+from fmu_ctrl.process.library_warnings import library_warning_text
 from fmu_ctrl.process.parent_death import die_with_parent
 from fmu_ctrl.scenario.scenario import Scenario
 
@@ -208,16 +209,20 @@ def time_reporter(sender: multiprocessing.connection.Connection) -> Callable[[fl
 
 
 def forward_warnings(sender: multiprocessing.connection.Connection) -> None:
-    """Send fmu-ctrl's warnings to the parent from now on; others go to the handler in place."""
-    # fmu-ctrl's warnings (a suspicious mapping at the start) are the parent's to print.
-    warnings.simplefilter("always", FmuCtrlWarning)
-    default = warnings.showwarning
+    """Send every warning to the parent from now on, as the text of an fmu-ctrl warning.
 
-    def forward(message: Warning | str, category: type[Warning], *rest: Any) -> None:
+    fmu-ctrl's warnings (a suspicious mapping at the start) are the parent's
+    to print; so are numpy's and scipy's, as one-line messages of its own
+    (:mod:`fmu_ctrl.process.library_warnings`), never Python's raw format.
+    """
+    warnings.simplefilter("always", FmuCtrlWarning)
+
+    def forward(message: Warning | str, category: type[Warning], *_: Any) -> None:
         if issubclass(category, FmuCtrlWarning):
-            sender.send_bytes(protocol.encode_warning(str(message)))
+            text = str(message)
         else:
-            default(message, category, *rest)
+            text = library_warning_text(message, category)
+        sender.send_bytes(protocol.encode_warning(text))
 
     warnings.showwarning = forward
 
