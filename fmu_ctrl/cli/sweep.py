@@ -43,7 +43,8 @@ def run(args: argparse.Namespace) -> int:
     """Run ``fmu-ctrl sweep``: exit 0 when every run finished, 130 after Ctrl-C."""
     from fmu_ctrl.isolation.child import DEFAULT_STALL_TIMEOUT
     from fmu_ctrl.process.interrupts import RunSignals, masked
-    from fmu_ctrl.sweep.executor import DaskExecutor, LocalExecutor
+    from fmu_ctrl.sweep.dask_cluster import DaskExecutor
+    from fmu_ctrl.sweep.executor import LocalExecutor
     from fmu_ctrl.sweep.file import load_sweep
     from fmu_ctrl.sweep.run import run_sweep as run_all
     from fmu_ctrl.sweep.run import sweep_directory, write_sweep_outputs

@@ -14,8 +14,7 @@ machine); elsewhere they are spawned.  If a worker process dies (a crash in
 an FMU run in-process), the pool is broken: its runs in flight are run again,
 each isolated in a child process of its own, so the one at fault fails alone.
 
-Dask: a ``distributed.Client`` on the scheduler's address; an FMU file is
-scattered to every worker once (its path may not exist there).
+Dask: :class:`fmu_ctrl.sweep.dask_cluster.DaskExecutor`.
 """
 
 import contextlib
@@ -25,9 +24,7 @@ from collections.abc import Iterator
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import replace
-from pathlib import Path
 
-from fmu_ctrl.exceptions import InputError
 from fmu_ctrl.process.parent_death import die_with_parent, has_ended
 from fmu_ctrl.sweep.worker import RunOutcome, RunTask, one_line, run_task
 
@@ -131,59 +128,3 @@ class LocalExecutor:
             self._pool.shutdown(wait=False, cancel_futures=True)
             for process in processes:  # a run in a worker would otherwise finish first
                 process.terminate()
-
-
-class DaskExecutor:
-    """Runs on a ``dask.distributed`` cluster at `address` (``tcp://host:8786``)."""
-
-    def __init__(self, address: str) -> None:
-        try:
-            from distributed import Client
-        except ImportError:
-            raise InputError(
-                "--dask needs dask.distributed: pip install 'fmu-ctrl[dask]'"
-            ) from None
-        try:
-            self.client = Client(address, timeout="20s")
-        except (OSError, TimeoutError, ValueError) as exc:
-            raise InputError(f"--dask {address}: cannot connect: {one_line(exc)}") from None
-        self._futures: list = []
-
-    @property
-    def workers(self) -> int:
-        """Worker threads on the cluster now."""
-        return sum(self.client.nthreads().values())
-
-    def outcomes(self, tasks: list[RunTask]) -> Iterator[RunOutcome]:
-        """Yield each task's outcome as it finishes."""
-        from distributed import as_completed
-
-        blobs = {}
-        for task in tasks:
-            if task.fmu_sha256 is not None and task.fmu_sha256 not in blobs:
-                content = Path(task.document["plant"]["fmu"]).read_bytes()
-                blobs[task.fmu_sha256] = self.client.scatter(content, broadcast=True)
-        by_key = {}
-        self._futures = futures = []
-        for task in tasks:
-            future = self.client.submit(
-                run_task, task, blobs.get(task.fmu_sha256), key=f"fmu-ctrl-run-{task.run_id}",
-                pure=False, retries=0,
-            )  # fmt: skip
-            by_key[future.key] = task
-            futures.append(future)
-        for future in as_completed(futures):
-            task = by_key[future.key]
-            try:
-                yield future.result()
-            except Exception as exc:  # noqa: BLE001 - e.g. KilledWorker: that run's row
-                yield failed_outcome(task, f"Dask worker: {one_line(exc)}")
-            future.release()
-
-    def cancel(self) -> None:
-        """Cancel the runs not finished yet."""
-        self.client.cancel(self._futures)
-
-    def close(self) -> None:
-        """Disconnect from the scheduler."""
-        self.client.close()

@@ -10,7 +10,6 @@ becomes a ``failed`` row with its message.
 
 import hashlib
 import multiprocessing
-import tempfile
 import time
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -97,6 +96,8 @@ def simulate_task(task: RunTask, fmu_bytes: bytes | None) -> tuple[Any, Any]:
     """Load the run's scenario and simulate it as ``fmu-ctrl simulate`` would."""
     document = task.document
     if task.fmu_sha256 is not None:
+        from fmu_ctrl.sweep.fmu_cache import local_fmu
+
         local = local_fmu(document["plant"]["fmu"], task.fmu_sha256, fmu_bytes)
         document = {**document, "plant": {**document["plant"], "fmu": str(local)}}
     source = f"run {task.run_id}"
@@ -158,29 +159,6 @@ def allow_child_processes() -> None:
     process = multiprocessing.current_process()
     if process.daemon:
         process._config["daemon"] = False  # noqa: SLF001 - the documented check reads this
-
-
-def local_fmu(path: str, sha256: str, content: bytes | None) -> Path:
-    """Return a local FMU file with the given content hash.
-
-    The path the client named is used when it holds that content (a shared
-    disk, or the client's own machine); otherwise the sent bytes are written
-    to a per-user cache keyed by the hash, once per machine.
-    """
-    named = Path(path)
-    if named.is_file() and file_digest(named) == sha256:
-        return named
-    cache = Path(tempfile.gettempdir()) / "fmu-ctrl-sweep-fmus"
-    target = cache / f"{sha256}.fmu"
-    if target.is_file() and file_digest(target) == sha256:
-        return target
-    if content is None or hashlib.sha256(content).hexdigest() != sha256:
-        raise FileNotFoundError(f"FMU {path} is not on this worker and was not sent")
-    cache.mkdir(parents=True, exist_ok=True)
-    partial = target.with_suffix(f".{multiprocessing.current_process().pid}.part")
-    partial.write_bytes(content)
-    partial.replace(target)  # atomic: another worker may write the same file
-    return target
 
 
 def file_digest(path: Path) -> str:
