@@ -2,7 +2,6 @@
 
 import argparse
 import math
-import stat
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -88,7 +87,6 @@ def run(args: argparse.Namespace) -> int:
         envelope = read_envelope(args.sweep)
     trace = None
     if args.k_eff is not None:
-        refuse_unreadable_results(args.k_eff)
         trace = recorded_gain_trace(args.k_eff)
     scenario = gains_scenario(args)
     try:
@@ -166,24 +164,6 @@ def write_review_report(
         written = [*written[:-1], *append_envelope(args.report, args.sweep)]
     if not args.json:
         print(f"report          {', '.join(quote_text(str(p)) for p in written)}")
-
-
-#: Largest results.csv that --k-eff reads, bytes (a file, not a device that never ends).
-MAX_RESULTS_BYTES = 1 << 30
-
-
-def refuse_unreadable_results(path: Path) -> None:
-    """Refuse a --k-eff path that is not a regular file of bounded size (/dev/zero)."""
-    try:
-        info = path.stat()
-    except FileNotFoundError:
-        return  # recorded_gain_trace says so, with its hint
-    except OSError as exc:
-        raise InputError(f"{path}: cannot read: {exc.strerror}") from None
-    if not stat.S_ISREG(info.st_mode):
-        raise InputError(f"{path}: not a regular file (--k-eff takes a results.csv)")
-    if info.st_size > MAX_RESULTS_BYTES:
-        raise InputError(f"{path}: larger than {MAX_RESULTS_BYTES >> 20} MiB, not a results.csv")
 
 
 def beyond_double_precision(exc: Exception) -> InputError:

@@ -12,6 +12,7 @@ the scenario knows it (a built-in arm).
 """
 
 import hashlib
+import io
 import json
 import math
 from collections.abc import Mapping
@@ -489,6 +490,10 @@ def inputs_hash(
     return hashlib.sha256(canonical.encode("ascii")).hexdigest()
 
 
+#: Largest results.csv that --k-eff reads, bytes.
+MAX_RESULTS_BYTES = 1 << 30
+
+
 def recorded_gain_trace(path: Path) -> tuple[str, np.ndarray, np.ndarray]:
     """Read the ``time`` and ``K_eff`` columns of a results.csv written by ``fmu-ctrl simulate``.
 
@@ -506,13 +511,19 @@ def recorded_gain_trace(path: Path) -> tuple[str, np.ndarray, np.ndarray]:
     InputError
         If the file is missing, unreadable or lacks the columns.
     """
+    from fmu_ctrl.files import FileRefused, read_regular_file
+
+    try:  # a regular file, bounded: never a device, a FIFO or a /proc file that never ends
+        text = read_regular_file(path, MAX_RESULTS_BYTES).decode("utf-8")
+    except FileRefused as exc:
+        raise InputError(f"{exc} (--k-eff takes a results.csv)") from None
+    except UnicodeDecodeError as exc:
+        raise InputError(f"{path}: not a results.csv: {exc}") from None
+    first, _, rest = text.partition("\n")
+    header = [name.strip().strip('"') for name in first.split(",")]
     try:
-        with path.open(encoding="utf-8") as handle:
-            header = [name.strip().strip('"') for name in handle.readline().split(",")]
-            table = np.loadtxt(handle, delimiter=",", ndmin=2)
-    except FileNotFoundError:
-        raise InputError(f"{path}: no such file (--k-eff takes a results.csv)") from None
-    except (OSError, ValueError, UnicodeDecodeError) as exc:
+        table = np.loadtxt(io.StringIO(rest), delimiter=",", ndmin=2)
+    except ValueError as exc:
         raise InputError(f"{path}: not a results.csv: {exc}") from None
     missing = [c for c in ("time", "K_eff") if c not in header]
     if missing or len(table) < 2 or table.shape[1] != len(header):

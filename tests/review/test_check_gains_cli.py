@@ -1,6 +1,7 @@
 """``fmu-ctrl check-gains``: output, exit codes, reports, and the summary's gain window."""
 
 import json
+import os
 import re
 import subprocess
 from pathlib import Path
@@ -224,3 +225,16 @@ def test_bad_recorded_gain_file_exits_2(tmp_path, content, message, capsys):
         path.write_text(content)
     status, _, err = run(["check-gains", str(PAPER), "--k-eff", str(path)], capsys)
     assert status == 2 and message in err and len(err.strip().splitlines()) == 1
+
+
+@pytest.mark.skipif(not os.access("/proc/self/pagemap", os.R_OK), reason="no /proc/self/pagemap")
+def test_k_eff_reads_a_bounded_amount_of_a_file_that_never_ends(capsys, monkeypatch):
+    """/proc/self/pagemap is a regular file of size 0 that reads on for gigabytes."""
+    import fmu_ctrl.review.design as design
+
+    monkeypatch.setattr(design, "MAX_RESULTS_BYTES", 1 << 20)
+    status, _, err = run(["check-gains", str(PAPER), "--k-eff", "/proc/self/pagemap"], capsys)
+    assert status == 2 and len(err.strip().splitlines()) == 1
+    assert err == (
+        "fmu-ctrl: error: /proc/self/pagemap: larger than 1 MiB (--k-eff takes a results.csv)\n"
+    )
