@@ -28,7 +28,9 @@ second one while it saves what it has.
 import os
 import shutil
 import signal
+import tempfile
 import threading
+import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from types import FrameType
@@ -74,6 +76,48 @@ def remove_registered_temp_dirs() -> None:
 def forget_temp_dir(path: str) -> None:
     """Stop tracking a temporary folder that has been removed."""
     _STATE.temp_dirs.discard(path)
+
+
+#: Seconds :func:`remove_tree` keeps trying while processes that are ending still write.
+REMOVE_PATIENCE = 5.0
+
+
+def remove_tree(path: str, patience: float = REMOVE_PATIENCE) -> None:
+    """Remove folder `path`; again while a process that is being stopped still writes into it.
+
+    A child killed a moment ago (a sweep's worker, the FMU it ran) may create
+    a file after one pass of ``rmtree``: passes are repeated, for at most
+    `patience` seconds, until the folder is gone.
+    """
+    end = time.monotonic() + patience
+    while True:
+        shutil.rmtree(path, ignore_errors=True)
+        if not os.path.lexists(path) or time.monotonic() > end:
+            return
+        time.sleep(0.05)
+
+
+@contextmanager
+def private_temp_root(prefix: str) -> Iterator[str]:
+    """Yield a new temporary folder for child processes' files, removed however the block ends.
+
+    Child processes told to put their temporary files there (a sweep's
+    workers) leave nothing behind when they are stopped part-way: the folder
+    goes as a whole, on leaving the block (Ctrl-C and SIGTERM included) and on
+    the third signal's hasty exit.
+
+    Yields
+    ------
+    str
+    """
+    root = tempfile.mkdtemp(prefix=prefix)
+    register_temp_dir(root)
+    try:
+        yield root
+    finally:
+        with masked():
+            remove_tree(root)
+            forget_temp_dir(root)
 
 
 def register_process_group(pgid: int) -> None:

@@ -20,11 +20,13 @@ Dask: :class:`fmu_ctrl.sweep.dask_cluster.DaskExecutor`.
 import contextlib
 import multiprocessing
 import os
+import tempfile
 from collections.abc import Iterator
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import replace
 
+from fmu_ctrl.process.interrupts import private_temp_root
 from fmu_ctrl.process.parent_death import die_with_parent, has_ended
 from fmu_ctrl.sweep.worker import RunOutcome, RunTask, one_line, run_task
 
@@ -44,7 +46,11 @@ WORKER_PRELOAD = [
 ]  # fmt: skip
 
 
-def tether_to_parent(client: int) -> None:
+#: Seconds to wait for each stopped worker process to end.
+STOP_WAIT = 10.0
+
+
+def tether_to_parent(client: int, temp_root: str | None = None) -> None:
     """End this worker when its parent ends; at once if the sweep's `client` is gone already.
 
     The pool's initializer (see fmu_ctrl/sweep/tether.py).  The parent is the
@@ -59,6 +65,8 @@ def tether_to_parent(client: int) -> None:
     # and the server this worker; one killed before is found ended here.
     if has_ended(client):
         os._exit(1)
+    if temp_root is not None:  # the sweep's own folder: removed as a whole when it ends
+        tempfile.tempdir = os.environ["TMPDIR"] = temp_root
 
 
 def worker_context() -> multiprocessing.context.BaseContext:
@@ -82,13 +90,21 @@ class LocalExecutor:
         self._pool: ProcessPoolExecutor | None = None
 
     def outcomes(self, tasks: list[RunTask]) -> Iterator[RunOutcome]:
-        """Yield each task's outcome as it finishes."""
+        """Yield each task's outcome as it finishes.
+
+        The workers' temporary files (extracted FMUs, isolation folders) go
+        into one folder of this sweep, removed when it ends, interrupted too.
+        """
+        with private_temp_root("fmu-ctrl-sweep-") as temp_root:
+            yield from self._outcomes(tasks, temp_root)
+
+    def _outcomes(self, tasks: list[RunTask], temp_root: str) -> Iterator[RunOutcome]:
         pending = list(reversed(tasks))
         while pending:
             # Each worker dies with its parent (the forkserver, or this process if spawned).
             self._pool = ProcessPoolExecutor(self.workers, mp_context=worker_context(),
                                              initializer=tether_to_parent,
-                                             initargs=(os.getpid(),))  # fmt: skip
+                                             initargs=(os.getpid(), temp_root))  # fmt: skip
             in_flight: dict[Future, RunTask] = {}
             broken = False
             with self._pool, self._stopped_on_interrupt():
@@ -128,3 +144,5 @@ class LocalExecutor:
             self._pool.shutdown(wait=False, cancel_futures=True)
             for process in processes:  # a run in a worker would otherwise finish first
                 process.terminate()
+            for process in processes:  # gone before their temporary folder is removed
+                process.join(STOP_WAIT)
