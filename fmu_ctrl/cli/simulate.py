@@ -27,7 +27,7 @@ from fmu_ctrl.sim.status import EXIT_FAILED, EXIT_INTERRUPTED, RunStatus
 if TYPE_CHECKING:
     from collections.abc import Callable
 
-    from fmu_ctrl.outputs.directory import OutputDirectory
+    from fmu_ctrl.outputs.directory import FIXED_NAMES, OutputDirectory
     from fmu_ctrl.outputs.figure_worker import FigureWorker
     from fmu_ctrl.process.interrupts import RunSignals
     from fmu_ctrl.scenario.scenario import Scenario
@@ -102,10 +102,11 @@ def run_and_write(
     figures: "FigureWorker | None",
 ) -> int:
     """Run the checked scenario and write its results; return the exit status."""
-    from fmu_ctrl.outputs.directory import OutputDirectory
+    from fmu_ctrl.outputs.directory import FIXED_NAMES, OutputDirectory
 
     with run_function(args, scenario) as run:
         with OutputDirectory(args.out or scenario.output.directory) as directory:
+            directory.refuse_foreign(FIXED_NAMES)  # the user's own results.csv is never replaced
             result = run_watched(run, scenario, signals, args.quiet)
             talk = {"verbose": args.verbose, "overrides": cli_overrides(args)}
             return write_and_report(result, scenario, directory, signals, args.quiet, figures,

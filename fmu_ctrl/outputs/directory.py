@@ -17,9 +17,11 @@ Three promises (docs/reliability.md, "The output directory"):
   (``summary.json``) and any of its files the new run does not rewrite
   (figures of a run that ended early) are removed; a file not in the
   manifest, or whose content is not the one recorded (a planted manifest, a
-  file the user replaced), is never removed, so ``--out .`` is safe.  A sweep
-  also refuses a folder holding a file of one of its names that the manifest
-  does not show it wrote (:meth:`OutputDirectory.refuse_foreign`).
+  file the user replaced), is never removed, so ``--out .`` is safe.  ``simulate``
+  and a sweep refuse a folder holding a file of one of their fixed names
+  (results.csv, summary.json; runs.csv, sweep.json) that the manifest does
+  not show fmu-ctrl wrote (:meth:`OutputDirectory.refuse_foreign`),
+  so it never replaces the user's own file of that name.
 """
 
 import errno

@@ -7,7 +7,7 @@ import os
 from pathlib import Path
 
 import pytest
-from helpers import ROOT
+from helpers import PAPER, ROOT
 
 from fmu_ctrl.cli.main import main
 from fmu_ctrl.outputs import write as output
@@ -141,6 +141,28 @@ def test_a_planted_manifest_removes_nothing_of_the_users(tmp_path, plant_fmu_pat
     Path(MANIFEST_NAME).write_text(json.dumps({"files": planted}))  # names, not content
     assert main(["simulate", str(short_scenario(tmp_path)), "--out", ".", "--quiet"]) == 0
     Path(MANIFEST_NAME).write_text(json.dumps({"files": ["thesis.tex", "notes.txt"]}))  # old layout
-    assert main(["simulate", str(short_scenario(tmp_path)), "--out", ".", "--quiet"]) == 0
+    # The manifest no longer shows results.csv as fmu-ctrl's: refused, nothing removed.
+    assert main(["simulate", str(short_scenario(tmp_path)), "--out", ".", "--quiet"]) == 2
+    assert Path("results.csv").is_file()
     assert Path("thesis.tex").read_text() == "years of work"
     assert Path("notes.txt").read_text() == "mine"
+
+
+@pytest.mark.parametrize("name", ["results.csv", "summary.json"])
+def test_a_users_own_results_file_is_never_replaced(tmp_path, capsys, name):
+    """A folder that is not an fmu-ctrl folder: the user's results.csv stays, the run is refused."""
+    from fmu_ctrl.cli.main import main
+
+    out = tmp_path / "mine"
+    out.mkdir()
+    (out / name).write_text("the user's own data\n")
+    status = main(["simulate", str(PAPER), "--quiet", "-o", str(out), "--set",
+                   "simulation.stop_time=0.05", "--set", "output.figures=false"])  # fmt: skip
+    assert status == 2
+    err = capsys.readouterr().err
+    assert err == (
+        f"fmu-ctrl: error: {out}: cannot write results there: {name} is there and fmu-ctrl did "
+        "not write it (not in .fmu-ctrl-manifest.json with this content); move it or choose "
+        "another folder\n"
+    )
+    assert (out / name).read_text() == "the user's own data\n"

@@ -14,7 +14,7 @@ from helpers.sweep_cases import PAPER, rows, small_sweep, sweep, write
 
 from fmu_ctrl.cli.main import main
 from fmu_ctrl.sweep.file import load_sweep
-from fmu_ctrl.sweep.worker import local_fmu
+from fmu_ctrl.sweep.fmu_cache import local_fmu
 
 
 @pytest.fixture(scope="module")
@@ -55,7 +55,10 @@ def test_check_gains_adds_the_envelope_to_the_report(tmp_path, capsys, small_swe
     assert "![review_envelope_line.png](review_envelope_line.png)" in text
 
 
-def test_the_fmu_is_sent_when_the_worker_does_not_see_its_path(tmp_path, plant_fmu_path):
+def test_the_fmu_is_sent_when_the_worker_does_not_see_its_path(
+    tmp_path, plant_fmu_path, monkeypatch
+):
+    monkeypatch.setenv("FMU_CTRL_CACHE_DIR", str(tmp_path / "cache"))
     content = plant_fmu_path.read_bytes()
     sha = hashlib.sha256(content).hexdigest()
     local = local_fmu(str(tmp_path / "elsewhere.fmu"), sha, content)
