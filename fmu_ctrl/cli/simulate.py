@@ -27,7 +27,7 @@ from fmu_ctrl.sim.status import EXIT_FAILED, EXIT_INTERRUPTED, RunStatus
 if TYPE_CHECKING:
     from collections.abc import Callable
 
-    from fmu_ctrl.outputs.directory import FIXED_NAMES, OutputDirectory
+    from fmu_ctrl.outputs.directory import OutputDirectory
     from fmu_ctrl.outputs.figure_worker import FigureWorker
     from fmu_ctrl.process.interrupts import RunSignals
     from fmu_ctrl.scenario.scenario import Scenario

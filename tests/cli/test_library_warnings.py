@@ -6,7 +6,7 @@ UserWarning: ...`` by the child or by fmu-ctrl itself.
 """
 
 import pytest
-from conftest import PAPER, run_cli
+from helpers import PAPER, run_cli
 
 
 @pytest.mark.parametrize("place", ["--isolate", "--no-isolate"])

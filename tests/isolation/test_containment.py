@@ -13,10 +13,11 @@ import sys
 import uuid
 from pathlib import Path
 
-from conftest import cli_env
-from processes import DEADLINE, process_table, processes_marked, wait_until
-from test_fault_fmus import fault_scenario, results
-from test_watchdog import pid_alive
+from helpers import cli_env
+from helpers.fault_runs import fault_scenario, results
+from helpers.processes import DEADLINE, process_table, processes_marked, wait_until
+
+from fmu_ctrl.process.parent_death import has_ended
 
 
 def with_figures(scenario: Path) -> Path:
@@ -47,7 +48,7 @@ def test_a_setsid_daemon_of_the_fmu_neither_holds_up_the_figures_nor_outlives_th
     assert "figure worker" not in (tmp_path / "err").read_text()  # "failed (no word for 120 s)"
     assert (tmp_path / "results" / "positions.png").exists()
     daemon = int(pid_file.read_text())
-    wait_until(lambda: not pid_alive(daemon), "the daemon ended with the run")
+    wait_until(lambda: has_ended(daemon), "the daemon ended with the run")
 
 
 def figure_worker_stdin(mark: str) -> str:

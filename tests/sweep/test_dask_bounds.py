@@ -12,7 +12,7 @@ import threading
 
 import pytest
 from distributed import LocalCluster
-from sweep_cases import small_sweep, sweep
+from helpers.sweep_cases import small_sweep, sweep
 
 import fmu_ctrl.sweep.dask_cluster as dask_cluster
 

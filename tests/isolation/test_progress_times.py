@@ -5,7 +5,7 @@ last progress report (sent every 256 control periods) instead of the last
 row; extracting a large FMU (no FMU call for a while) was taken for a stall.
 """
 
-from test_fault_fmus import fault_scenario, results
+from helpers.fault_runs import fault_scenario, results
 
 import fmu_ctrl.fmu.plant as plant
 from fmu_ctrl.cli.main import main

@@ -14,9 +14,9 @@ import tempfile
 from pathlib import Path
 
 import pytest
-from conftest import PAPER, cli_env
-from processes import DEADLINE, wait_until
-from sweep_cases import write
+from helpers import PAPER, cli_env
+from helpers.processes import DEADLINE, wait_until
+from helpers.sweep_cases import write
 
 
 def slow_sweep(tmp_path, fault_fmu):
