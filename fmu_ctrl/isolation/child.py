@@ -35,9 +35,9 @@ calls and messages as progress and reads the pipe without ever blocking on
 it; what it reads is data, never code (:mod:`fmu_ctrl.isolation.protocol`).
 The child's side (:mod:`fmu_ctrl.isolation.runner`) contains what the FMU
 starts: on Linux a keeper process, the subreaper of the FMU's processes,
-closes the descriptors it inherited and does not need, runs the FMU in a
-process of its own and ends every process the FMU started, daemons in new
-sessions included, when the run ends or fmu-ctrl dies (``kill -9`` too).
+runs the FMU in a process of its own, which closes the descriptors it
+inherited and does not need, and ends every process the FMU started, daemons
+in new sessions included, when the run ends or fmu-ctrl dies (``kill -9`` too).
 """
 
 import copyreg
@@ -257,9 +257,9 @@ class IsolatedChild:
             return
         child, self.child = self.child, None
         with masked():  # a further signal must not stop the clean-up half-way
+            self.go.close()  # a child still waiting for the go sees its end and runs nothing
             stop_child(child, grace)
             self.receiver.close()
-            self.go.close()
             # A killed child cannot remove its extracted FMU: its temp folder is this one.
             shutil.rmtree(self.workdir, ignore_errors=True)
             forget_temp_dir(self.workdir)

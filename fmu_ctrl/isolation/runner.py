@@ -1,11 +1,11 @@
 """The isolation child's side: a keeper process that contains the FMU, and the run inside it.
 
 On Linux the child started by :class:`fmu_ctrl.isolation.child.IsolatedChild`
-is a **keeper**: it loads no FMU.  It closes the descriptors it inherited and
-does not need (a forked child holds all of fmu-ctrl's: the figure worker's
-stdin, a sweep's sockets), makes itself the subreaper of its descendants
-(:mod:`fmu_ctrl.process.containment`) and forks the **runner**, which loads
-the FMU and runs the scenario.  Whatever the FMU starts, a daemon in a
+is a **keeper**: it loads no FMU.  It makes itself the subreaper of its
+descendants (:mod:`fmu_ctrl.process.containment`) and forks the **runner**,
+which closes the descriptors it inherited and does not need (a forked child
+holds all of fmu-ctrl's: the figure worker's stdin, a sweep's sockets), then
+loads the FMU and runs the scenario.  Whatever the FMU starts, a daemon in a
 session of its own included, is then a descendant of the keeper, or is
 re-parented to it when its own parent ends.  When the runner ends the keeper
 kills and reaps all of them, and leaves as the runner did (its exit status,
@@ -81,12 +81,12 @@ def child_main(
         status = run()
         flush_c_streams()
         sys.exit(status)
-    if forked:
-        containment.close_inherited_descriptors({sender.fileno(), go.fileno()})
-    keep(run, parent, (sender, go))
+    keep(run, parent, (sender, go), forked)
 
 
-def keep(run: Callable[[], int], parent: int, pipes: tuple[Any, ...]) -> NoReturn:
+def keep(
+    run: Callable[[], int], parent: int, pipes: tuple[Any, ...], forked: bool = False
+) -> NoReturn:
     """Fork a runner for `run` and contain it and all it starts; end as the runner ended.
 
     Parameters
@@ -97,6 +97,11 @@ def keep(run: Callable[[], int], parent: int, pipes: tuple[Any, ...]) -> NoRetur
         Pid of fmu-ctrl: its death ends everything here.
     pipes : tuple of Connection
         The runner's pipes, closed here once it has them (its end of file is the parent's sign).
+    forked : bool
+        Whether this process was forked from fmu-ctrl: the runner then closes
+        every descriptor but its pipes and standard streams.  The keeper keeps
+        its own (it loads no FMU and ends with the run), among them the one
+        multiprocessing watches to tell the keeper's end.
     """
     keeper = os.getpid()
     signal.signal(signal.SIGTERM, end_everything)  # before the fork: no moment without it
@@ -108,6 +113,8 @@ def keep(run: Callable[[], int], parent: int, pipes: tuple[Any, ...]) -> NoRetur
         try:
             signal.signal(signal.SIGTERM, signal.SIG_DFL)
             die_with_parent(keeper)
+            if forked:
+                containment.close_inherited_descriptors({pipe.fileno() for pipe in pipes})
             status = run()
         finally:
             flush_c_streams()
