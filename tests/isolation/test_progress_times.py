@@ -5,6 +5,7 @@ last progress report (sent every 256 control periods) instead of the last
 row; extracting a large FMU (no FMU call for a while) was taken for a stall.
 """
 
+import pytest
 from helpers.fault_runs import fault_scenario, results
 
 import fmu_ctrl.fmu.plant as plant
@@ -13,17 +14,27 @@ from fmu_ctrl.isolation.child import IsolatedChild
 from fmu_ctrl.scenario.scenario import load_scenario
 
 
-def test_a_sampled_failure_names_the_time_of_the_last_row(tmp_path, fault_fmu):
-    """1 ms periods, a row every 10 ms, a segfault at t = 1 s: the message says t = 0.99 s."""
+@pytest.mark.parametrize("implementation", ["python", "auto"])
+def test_a_sampled_failure_names_a_time_no_older_than_the_last_row(
+    tmp_path, fault_fmu, implementation
+):
+    """1 ms periods, a row every 10 ms, a segfault at t = 1 s: not the report of t = 0.768 s.
+
+    The per-step loop in Python reports progress every 256 periods; the loop
+    in C after its chunks of steps: the message names the later of that and
+    the last row.
+    """
     scenario = fault_scenario(
-        tmp_path, fault_fmu("segfault", "cs"), mode="sampled", period=1e-3, output_interval=0.01
-    )
+        tmp_path, fault_fmu("segfault", "cs"), mode="sampled", period=1e-3, output_interval=0.01,
+        controller_implementation=implementation,
+    )  # fmt: skip
     assert main(["simulate", str(scenario), "--quiet", "--isolate"]) == 1
     rows, summary = results(tmp_path)
-    assert summary["message"] == (
-        f"FMU process killed by signal SIGSEGV at t = {rows[-1][0]:.6g} s"
-    )
-    assert 0.98 < rows[-1][0] < 1.0  # (the last report before the fault was at t = 0.768 s)
+    prefix, suffix = "FMU process killed by signal SIGSEGV at t = ", " s"
+    assert summary["message"].startswith(prefix) and summary["message"].endswith(suffix)
+    named = float(summary["message"][len(prefix) : -len(suffix)])
+    assert rows[-1][0] <= named < 1.0
+    assert 0.9 < rows[-1][0]
 
 
 def test_extracting_a_large_fmu_is_not_a_stall(tmp_path, fault_fmu, monkeypatch):
