@@ -39,7 +39,8 @@ from pathlib import Path
 
 from fmu_ctrl.scenario.scenario import scenario_from_document
 from fmu_ctrl.sim.master import simulate
-from fmu_ctrl.sweep.executor import DaskExecutor, LocalExecutor
+from fmu_ctrl.sweep.dask_cluster import DaskExecutor
+from fmu_ctrl.sweep.executor import LocalExecutor
 from fmu_ctrl.sweep.file import load_sweep
 from fmu_ctrl.sweep.run import run_sweep, write_sweep_outputs
 
