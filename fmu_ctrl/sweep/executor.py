@@ -14,20 +14,19 @@ machine); elsewhere they are spawned.  If a worker process dies (a crash in
 an FMU run in-process), the pool is broken: its runs in flight are run again,
 each isolated in a child process of its own, so the one at fault fails alone.
 
-Dask: a ``distributed.Client`` on the scheduler's address; an FMU file is
-scattered to every worker once (its path may not exist there).
+Dask: :class:`fmu_ctrl.sweep.dask_cluster.DaskExecutor`.
 """
 
 import contextlib
 import multiprocessing
 import os
+import tempfile
 from collections.abc import Iterator
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import replace
-from pathlib import Path
 
-from fmu_ctrl.exceptions import InputError
+from fmu_ctrl.process.interrupts import private_temp_root
 from fmu_ctrl.process.parent_death import die_with_parent, has_ended
 from fmu_ctrl.sweep.worker import RunOutcome, RunTask, one_line, run_task
 
@@ -47,7 +46,11 @@ WORKER_PRELOAD = [
 ]  # fmt: skip
 
 
-def tether_to_parent(client: int) -> None:
+#: Seconds to wait for each stopped worker process to end.
+STOP_WAIT = 10.0
+
+
+def tether_to_parent(client: int, temp_root: str | None = None) -> None:
     """End this worker when its parent ends; at once if the sweep's `client` is gone already.
 
     The pool's initializer (see fmu_ctrl/sweep/tether.py).  The parent is the
@@ -62,6 +65,8 @@ def tether_to_parent(client: int) -> None:
     # and the server this worker; one killed before is found ended here.
     if has_ended(client):
         os._exit(1)
+    if temp_root is not None:  # the sweep's own folder: removed as a whole when it ends
+        tempfile.tempdir = os.environ["TMPDIR"] = temp_root
 
 
 def worker_context() -> multiprocessing.context.BaseContext:
@@ -85,13 +90,21 @@ class LocalExecutor:
         self._pool: ProcessPoolExecutor | None = None
 
     def outcomes(self, tasks: list[RunTask]) -> Iterator[RunOutcome]:
-        """Yield each task's outcome as it finishes."""
+        """Yield each task's outcome as it finishes.
+
+        The workers' temporary files (extracted FMUs, isolation folders) go
+        into one folder of this sweep, removed when it ends, interrupted too.
+        """
+        with private_temp_root("fmu-ctrl-sweep-") as temp_root:
+            yield from self._outcomes(tasks, temp_root)
+
+    def _outcomes(self, tasks: list[RunTask], temp_root: str) -> Iterator[RunOutcome]:
         pending = list(reversed(tasks))
         while pending:
             # Each worker dies with its parent (the forkserver, or this process if spawned).
             self._pool = ProcessPoolExecutor(self.workers, mp_context=worker_context(),
                                              initializer=tether_to_parent,
-                                             initargs=(os.getpid(),))  # fmt: skip
+                                             initargs=(os.getpid(), temp_root))  # fmt: skip
             in_flight: dict[Future, RunTask] = {}
             broken = False
             with self._pool, self._stopped_on_interrupt():
@@ -131,59 +144,5 @@ class LocalExecutor:
             self._pool.shutdown(wait=False, cancel_futures=True)
             for process in processes:  # a run in a worker would otherwise finish first
                 process.terminate()
-
-
-class DaskExecutor:
-    """Runs on a ``dask.distributed`` cluster at `address` (``tcp://host:8786``)."""
-
-    def __init__(self, address: str) -> None:
-        try:
-            from distributed import Client
-        except ImportError:
-            raise InputError(
-                "--dask needs dask.distributed: pip install 'fmu-ctrl[dask]'"
-            ) from None
-        try:
-            self.client = Client(address, timeout="20s")
-        except (OSError, TimeoutError, ValueError) as exc:
-            raise InputError(f"--dask {address}: cannot connect: {one_line(exc)}") from None
-        self._futures: list = []
-
-    @property
-    def workers(self) -> int:
-        """Worker threads on the cluster now."""
-        return sum(self.client.nthreads().values())
-
-    def outcomes(self, tasks: list[RunTask]) -> Iterator[RunOutcome]:
-        """Yield each task's outcome as it finishes."""
-        from distributed import as_completed
-
-        blobs = {}
-        for task in tasks:
-            if task.fmu_sha256 is not None and task.fmu_sha256 not in blobs:
-                content = Path(task.document["plant"]["fmu"]).read_bytes()
-                blobs[task.fmu_sha256] = self.client.scatter(content, broadcast=True)
-        by_key = {}
-        self._futures = futures = []
-        for task in tasks:
-            future = self.client.submit(
-                run_task, task, blobs.get(task.fmu_sha256), key=f"fmu-ctrl-run-{task.run_id}",
-                pure=False, retries=0,
-            )  # fmt: skip
-            by_key[future.key] = task
-            futures.append(future)
-        for future in as_completed(futures):
-            task = by_key[future.key]
-            try:
-                yield future.result()
-            except Exception as exc:  # noqa: BLE001 - e.g. KilledWorker: that run's row
-                yield failed_outcome(task, f"Dask worker: {one_line(exc)}")
-            future.release()
-
-    def cancel(self) -> None:
-        """Cancel the runs not finished yet."""
-        self.client.cancel(self._futures)
-
-    def close(self) -> None:
-        """Disconnect from the scheduler."""
-        self.client.close()
+            for process in processes:  # gone before their temporary folder is removed
+                process.join(STOP_WAIT)
