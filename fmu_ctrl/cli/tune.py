@@ -40,7 +40,8 @@ def add_parser(commands: Commands) -> None:
 
 def study_executor(args: argparse.Namespace) -> tuple[Any, dict[str, Any]]:
     """Return the executor the command line asks for and how ``tune.json`` describes it."""
-    from fmu_ctrl.sweep.executor import DaskExecutor, LocalExecutor
+    from fmu_ctrl.sweep.dask_cluster import DaskExecutor
+    from fmu_ctrl.sweep.executor import LocalExecutor
 
     if args.dask is not None:
         executor = DaskExecutor(args.dask)

@@ -48,7 +48,7 @@ from fmu_ctrl.fmu.fmi_log import (
 )
 from fmu_ctrl.fmu.fmi_logging import call_logger, fmi_settings
 from fmu_ctrl.fmu.preflight import ResolvedFmu, fmi2_type, variable_by_name
-from fmu_ctrl.isolation.heartbeat import beat
+from fmu_ctrl.isolation.heartbeat import beat, busy
 from fmu_ctrl.process.interrupts import forget_temp_dir, masked, register_temp_dir
 from fmu_ctrl.scenario.scenario import MODEL_EXCHANGE, PlantConfig, Signal
 
@@ -227,7 +227,8 @@ class PlantFMU:
         self._unzipdir = tempfile.mkdtemp(prefix="fmu-ctrl-")
         register_temp_dir(self._unzipdir)  # removed even on a third interrupt's hasty exit
         try:
-            extract(str(self.path), unzipdir=self._unzipdir)
+            with busy():  # no FMU call, but progress: the watchdog must not take it for a stall
+                extract(str(self.path), unzipdir=self._unzipdir)
         except (OSError, ValueError, zipfile.BadZipFile) as exc:
             raise FmuError(f"{self.path}: cannot extract: {loader_reason(exc, '')}") from None
         binaries = Path(self._unzipdir, "binaries")
