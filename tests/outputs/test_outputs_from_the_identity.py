@@ -18,6 +18,7 @@ from fmu_ctrl.fmu import archive, preflight
 from fmu_ctrl.fmu.identity import FmuIdentity
 from fmu_ctrl.outputs.summary import summary_document
 from fmu_ctrl.outputs.write import run_labels
+from fmu_ctrl.scenario.scenario import Signal
 
 SHORT = {"simulation.stop_time": 0.05, "output.figures": False}
 
@@ -67,6 +68,22 @@ def test_the_identity_crosses_the_isolation_pipe_as_json(short_run):
     broken = identity.plain() | {"input_units": [["u[1]"]]}
     with pytest.raises(ValueError, match="input units"):
         FmuIdentity.from_plain(broken)
+
+
+def test_the_identity_carries_the_fmi_version_and_the_torque_inputs(short_run):
+    identity = short_run[0].fmu
+    assert identity.fmi_version == "2.0"
+    assert identity.torque_inputs == ("u[1]", "u[2]")  # N.m with a BaseUnit: torques
+
+
+def test_a_torque_input_is_labelled_a_joint_torque_whatever_its_scale():
+    """u is the joint torque in N.m a torque input's mapping makes it (kN.m, a gear, a sign)."""
+    torque = FmuIdentity("a.fmu", "A", "{g}", "ab", input_units=(("tau", "kN.m"), ("v", "V")),
+                         torque_inputs=("tau",))  # fmt: skip
+    assert torque.command_unit([Signal("tau", 1e-3)]) == "N.m"
+    assert torque.command_unit([Signal("tau", -0.01)]) == "N.m"
+    assert torque.command_unit([Signal("v", 0.5)]) == "0.5 V"  # not a torque: unit and scale
+    assert torque.command_unit([Signal("tau", 1e-3), Signal("v", 1.0)]) == "N.m, V"
 
 
 def test_write_outputs_takes_a_plain_folder(short_run, tmp_path: Path):
