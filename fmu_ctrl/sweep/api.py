@@ -4,18 +4,24 @@ The same expansion, workers and rows as ``fmu-ctrl sweep``
 (:func:`fmu_ctrl.sweep.run.run_sweep`); the journal goes to a temporary
 folder unless `out` is given, in which case ``runs.csv``, ``sweep.json`` and
 the figures are written there as the command line writes them.
+
+:func:`run_scenarios` is the execution alone, for callers that make their own
+scenarios (``fmu-ctrl tune``'s trials): a list of scenario documents in, one
+row each out, on the same warm workers, local or Dask, with no journal.
 """
 
+import copy
 import os
 import tempfile
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from os import PathLike
 from pathlib import Path
 from typing import Any
 
 from fmu_ctrl.exceptions import ScenarioError
 from fmu_ctrl.scenario.overrides import json_value
-from fmu_ctrl.sweep.file import Sweep, load_sweep, sweep_from_document
+from fmu_ctrl.scenario.scenario import BUILTIN_PLANT, resolve_relative
+from fmu_ctrl.sweep.file import Sweep, check_run, load_sweep, run_id, sweep_from_document
 
 #: How messages name a sweep given as a dict, and its default name.
 DICT_SOURCE, DICT_NAME = "<sweep dict>", "sweep"
@@ -100,3 +106,93 @@ def sweep_plan(
     if not isinstance(document, dict):
         raise ScenarioError(DICT_SOURCE, "", "the top level must be a JSON object")
     return sweep_from_document(document, base_dir / f"{DICT_NAME}.json", DICT_SOURCE, overrides)
+
+
+def run_scenarios(
+    documents: Sequence[Mapping[str, Any]],
+    executor: Any = None,
+    *,
+    base_dir: str | PathLike = ".",
+    isolate: bool | None = None,
+    timeout: float = 60.0,
+    tracking_tolerance: float | None = None,
+) -> list[dict[str, Any]]:
+    """Run each scenario document once and return one row per document, in their order.
+
+    Parameters
+    ----------
+    documents : sequence of dict
+        Scenario documents (the content of scenario files); each is validated
+        as ``fmu-ctrl validate`` validates a file before any run starts.
+    executor : LocalExecutor or DaskExecutor, optional
+        Where the runs execute.  Pass one kept open across calls
+        (``with LocalExecutor(2) as executor:``) so its workers stay warm
+        between batches; None: a local executor with a worker per CPU, for this call.
+    base_dir : str or path
+        The folder a relative FMU path in a document is relative to.
+    isolate : bool, optional
+        Each run's FMU in a child process (None: FMU files only, as ``fmu-ctrl sweep``).
+    timeout : float
+        Watchdog of an isolated run [s].
+    tracking_tolerance : float, optional
+        The tolerance of ``tracks`` [rad]; None: each document's
+        ``output.tracking_tolerance`` (default 0.1).
+
+    Returns
+    -------
+    list of dict
+        The worker's row of each run (``runs.csv``'s result columns: ``status``,
+        ``tracks``, ``end_time``, the metrics, ``joint_time_to_track``,
+        ``message``) plus ``run_id`` (the content hash, as in a sweep) and
+        ``wall_time`` (of the run in its worker [s]).  A run that fails is a
+        row with status ``failed``; nothing is raised for it.
+
+    Raises
+    ------
+    ScenarioError
+        A document that does not validate, naming ``documents[i]`` and the field.
+    KeyboardInterrupt
+        After Ctrl-C (the runs in flight are stopped).
+    """
+    from fmu_ctrl.sweep.executor import LocalExecutor
+    from fmu_ctrl.sweep.run import fmu_digest
+    from fmu_ctrl.sweep.worker import RunTask
+
+    tasks, digests = [], {}
+    for index, given in enumerate(documents):
+        document = scenario_document(given, index, Path(base_dir))
+        sha = fmu_digest(document["plant"]["fmu"], digests)
+        tasks.append(RunTask(f"{index}-{run_id(document)}", document, sha, isolate, timeout,
+                             tracking_tolerance=tracking_tolerance))  # fmt: skip
+    if executor is None:
+        with LocalExecutor(os.cpu_count() or 1) as local:
+            options = {"isolate": isolate, "timeout": timeout}
+            return run_scenarios(documents, local, base_dir=base_dir,
+                                 tracking_tolerance=tracking_tolerance, **options)  # fmt: skip
+    rows: dict[str, dict[str, Any]] = {}
+    try:
+        for outcome in executor.outcomes(tasks):
+            row = {**outcome.row, "status": str(outcome.row["status"])}
+            rows[outcome.run_id] = {**row, "wall_time": outcome.wall_time}
+    except KeyboardInterrupt:
+        executor.cancel()
+        raise
+    return [{"run_id": task.run_id.partition("-")[2], **rows[task.run_id]} for task in tasks]
+
+
+def scenario_document(given: Mapping[str, Any], index: int, base_dir: Path) -> dict[str, Any]:
+    """Return a validated copy of the `index`-th document, its FMU path made absolute.
+
+    Raises
+    ------
+    ScenarioError
+        Naming ``documents[index]`` and the field.
+    """
+    source = f"documents[{index}]"
+    document = json_value(copy.deepcopy(dict(given)), source, "")
+    plant = document.get("plant") if isinstance(document, dict) else None
+    fmu = plant.get("fmu") if isinstance(plant, dict) else None
+    if isinstance(fmu, str) and fmu != BUILTIN_PLANT and not fmu.startswith(f"{BUILTIN_PLANT}:"):
+        plant["fmu"] = str(resolve_relative(base_dir / "scenario.json", fmu))
+    check_run(document, str(base_dir / "scenario.json"), source)
+    return document

@@ -83,50 +83,91 @@ def worker_context() -> multiprocessing.context.BaseContext:
 
 
 class LocalExecutor:
-    """Runs on `workers` long-lived local processes (from a fresh process, never forked from us)."""
+    """Runs on `workers` long-lived local processes (from a fresh process, never forked from us).
+
+    Used as a context manager, the worker processes (and what they keep warm:
+    the plant FMUs loaded, the controller library) and their temporary folder
+    last until the block ends, across calls of :meth:`outcomes`; otherwise each
+    call starts its own and stops them at its end.
+    """
 
     def __init__(self, workers: int) -> None:
         self.workers = workers
         self._pool: ProcessPoolExecutor | None = None
+        self._kept = False
+        self._temp = contextlib.ExitStack()
 
-    def outcomes(self, tasks: list[RunTask]) -> Iterator[RunOutcome]:
-        """Yield each task's outcome as it finishes.
+    def __enter__(self) -> "LocalExecutor":
+        self._kept = True
+        return self
 
-        The workers' temporary files (extracted FMUs, isolation folders) go
-        into one folder of this sweep, removed when it ends, interrupted too.
+    def __exit__(self, *exc: object) -> None:
+        self._kept = False
+        self.close()
+
+    def close(self) -> None:
+        """Stop the worker processes once their runs are done, then remove their folder."""
+        pool, self._pool = self._pool, None
+        if pool is not None:
+            pool.shutdown(wait=True, cancel_futures=True)
+        self._temp.close()
+
+    def _live_pool(self) -> ProcessPoolExecutor:
+        """Return the pool of worker processes, started (with its temporary folder) if none.
+
+        The workers' temporary files (extracted FMUs, isolation folders) go into
+        one folder of theirs, removed when they are stopped, interrupted too.
         """
-        with private_temp_root("fmu-ctrl-sweep-") as temp_root:
-            yield from self._outcomes(tasks, temp_root)
-
-    def _outcomes(self, tasks: list[RunTask], temp_root: str) -> Iterator[RunOutcome]:
-        pending = list(reversed(tasks))
-        while pending:
+        if self._pool is None:
+            temp_root = self._temp.enter_context(private_temp_root("fmu-ctrl-sweep-"))
             # Each worker dies with its parent (the forkserver, or this process if spawned).
             self._pool = ProcessPoolExecutor(self.workers, mp_context=worker_context(),
                                              initializer=tether_to_parent,
                                              initargs=(os.getpid(), temp_root))  # fmt: skip
-            in_flight: dict[Future, RunTask] = {}
-            broken = False
-            with self._pool, self._stopped_on_interrupt():
-                while (pending or in_flight) and not broken:
-                    while pending and len(in_flight) < 2 * self.workers:
-                        task = pending.pop()
-                        in_flight[self._pool.submit(run_task, task)] = task
-                    done, _ = wait(in_flight, return_when=FIRST_COMPLETED)
-                    for future in done:
-                        task = in_flight.pop(future)
-                        try:
-                            yield future.result()
-                        except BrokenProcessPool:
-                            broken = True
-                            in_flight[future] = task
-                        except Exception as exc:  # noqa: BLE001 - e.g. an unpicklable result
-                            yield failed_outcome(task, one_line(exc))
-            for task in in_flight.values():  # a worker died: each again, alone in a child
-                if task.isolate:
-                    yield failed_outcome(task, "the worker process died during the run")
-                else:
-                    pending.append(replace(task, isolate=True))
+        return self._pool
+
+    def outcomes(self, tasks: list[RunTask]) -> Iterator[RunOutcome]:
+        """Yield each task's outcome as it finishes."""
+        pending = list(reversed(tasks))
+        try:
+            while pending:
+                yield from self._until_broken(pending)
+        finally:
+            if not self._kept:
+                self.close()
+
+    def _until_broken(self, pending: list[RunTask]) -> Iterator[RunOutcome]:
+        """Run `pending` (popped from its end) until done or a worker process dies.
+
+        The runs in flight when a worker died are put back, each to run alone in
+        an isolation child (a run isolated already is that run's failed row).
+        """
+        pool = self._live_pool()
+        in_flight: dict[Future, RunTask] = {}
+        broken = False
+        with self._stopped_on_interrupt():
+            while (pending or in_flight) and not broken:
+                while pending and len(in_flight) < 2 * self.workers:
+                    task = pending.pop()
+                    in_flight[pool.submit(run_task, task)] = task
+                done, _ = wait(in_flight, return_when=FIRST_COMPLETED)
+                for future in done:
+                    task = in_flight.pop(future)
+                    try:
+                        yield future.result()
+                    except BrokenProcessPool:
+                        broken = True
+                        in_flight[future] = task
+                    except Exception as exc:  # noqa: BLE001 - e.g. an unpicklable result
+                        yield failed_outcome(task, one_line(exc))
+        if broken:
+            pool.shutdown(wait=True)  # its runs all failed with it; a new pool runs the rest
+            self._pool = None
+        for task in in_flight.values():  # a worker died: each again, alone in a child
+            if task.isolate:
+                yield failed_outcome(task, "the worker process died during the run")
+            else:
+                pending.append(replace(task, isolate=True))
 
     @contextlib.contextmanager
     def _stopped_on_interrupt(self) -> Iterator[None]:
@@ -139,10 +180,12 @@ class LocalExecutor:
 
     def cancel(self) -> None:
         """Drop queued runs and stop the worker processes (after Ctrl-C)."""
-        if self._pool is not None:
-            processes = list((self._pool._processes or {}).values())  # noqa: SLF001
-            self._pool.shutdown(wait=False, cancel_futures=True)
+        pool, self._pool = self._pool, None
+        if pool is not None:
+            processes = list((pool._processes or {}).values())  # noqa: SLF001
+            pool.shutdown(wait=False, cancel_futures=True)
             for process in processes:  # a run in a worker would otherwise finish first
                 process.terminate()
             for process in processes:  # gone before their temporary folder is removed
                 process.join(STOP_WAIT)
+        self._temp.close()

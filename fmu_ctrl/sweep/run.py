@@ -148,15 +148,19 @@ def run_tasks(sweep: Sweep, skip: set[str], isolate: bool | None, timeout: float
     for run in sweep.runs:
         if run.run_id in skip:
             continue
-        fmu = run.document["plant"]["fmu"]
-        sha = None
-        if fmu != BUILTIN_PLANT and not fmu.startswith(f"{BUILTIN_PLANT}:"):
-            if fmu not in digests:
-                digests[fmu] = file_digest(Path(fmu))
-            sha = digests[fmu]
+        sha = fmu_digest(run.document["plant"]["fmu"], digests)
         tasks.append(RunTask(run.run_id, run.document, sha, isolate, timeout, keep,
                              sweep.tracking_tolerance))  # fmt: skip
     return tasks
+
+
+def fmu_digest(fmu: str, digests: dict[str, str]) -> str | None:
+    """Return the sha256 of a plant's FMU file (None for a built-in plant), once per path."""
+    if fmu == BUILTIN_PLANT or fmu.startswith(f"{BUILTIN_PLANT}:"):
+        return None
+    if fmu not in digests:
+        digests[fmu] = file_digest(Path(fmu))
+    return digests[fmu]
 
 
 def run_sweep(
