@@ -329,6 +329,11 @@ class PlantFMU:
 
     def _instantiate_and_initialize(self, config: PlantConfig) -> None:
         """Instantiate, set parameters, initialise (both interfaces and versions alike)."""
+        self._new_instance()
+        self._initialize(self._parameters)
+
+    def _new_instance(self) -> None:
+        """Load the FMU's library and instantiate it (the instance in ``_fmu`` and ``_c``)."""
         classes = ((FMU2Model, FMU2Slave), (FMU3Model, FMU3Slave))[self.fmi3]
         kind = classes[0] if self.interface == MODEL_EXCHANGE else classes[1]
         platform, suffix = binary_platform(self.description.fmiVersion)
@@ -363,7 +368,11 @@ class PlantFMU:
         self._c = fmu.component
         if debug:  # no category named: all the FMU declares (FMI 2.0 and 3.0 alike)
             self._call(f"{self._fmi}SetDebugLogging", lambda: fmu.setDebugLogging(True, []))
-        for setter, (refs, values) in self._parameters.items():
+
+    def _initialize(self, parameters: dict[str, tuple[list[int], list]]) -> None:
+        """Set the `parameters` (as :meth:`_typed_parameters` groups them) and initialise."""
+        fmu = self._fmu
+        for setter, (refs, values) in parameters.items():
             if refs:
                 self._call(setter, lambda s=setter, r=refs, v=values: getattr(fmu, s)(r, v))
         if self.fmi3:  # FMI 3.0: the experiment is an argument of fmi3EnterInitializationMode
@@ -743,7 +752,11 @@ def open_plant(
     -------
     ModelExchangePlant or CoSimulationPlant
     """
+    from fmu_ctrl.fmu.warm import instance_reusing_kind
+
     fmu = fmu if fmu is not None else resolve_fmu(config)
     interface = chosen_interface(fmu.description, config, mode, fmu.path)
     kind = ModelExchangePlant if interface == MODEL_EXCHANGE else CoSimulationPlant
+    # Inside fmu_ctrl.fmu.warm.reusing_instances (a sweep worker): the kind that resets a kept one.
+    kind = instance_reusing_kind(kind, fmu) if load else kind
     return kind(fmu, config, joints, load)

@@ -140,8 +140,10 @@ def current(record: dict[str, Any]) -> bool:
     return record.get("status") == "failed" or "tracks" in record
 
 
-def run_tasks(sweep: Sweep, skip: set[str], isolate: bool | None, timeout: float) -> list[RunTask]:
-    """Return the tasks of the runs not finished yet, in sweep order."""
+def run_tasks(
+    sweep: Sweep, skip: set[str], isolate: bool | None, timeout: float, warm: bool = True
+) -> list[RunTask]:
+    """Return the tasks of the runs not finished yet, in sweep order (`warm`: see RunTask)."""
     keep = any(sweep.run_outputs.values())
     tasks = []
     digests: dict[str, str] = {}
@@ -150,7 +152,7 @@ def run_tasks(sweep: Sweep, skip: set[str], isolate: bool | None, timeout: float
             continue
         sha = fmu_digest(run.document["plant"]["fmu"], digests)
         tasks.append(RunTask(run.run_id, run.document, sha, isolate, timeout, keep,
-                             sweep.tracking_tolerance))  # fmt: skip
+                             sweep.tracking_tolerance, warm))  # fmt: skip
     return tasks
 
 
@@ -171,6 +173,7 @@ def run_sweep(
     isolate: bool | None = None,
     timeout: float = 60.0,
     quiet: bool = False,
+    warm: bool = True,
 ) -> tuple[dict[str, dict[str, Any]], SweepProgress]:
     """Run the sweep's unfinished runs on `executor`, journaling each finished one.
 
@@ -188,6 +191,9 @@ def run_sweep(
         Watchdog timeout of an isolated run [s].
     quiet : bool
         No progress bar.
+    warm : bool
+        Workers reuse a run's FMU instance for the next run of that FMU, reset
+        (:mod:`fmu_ctrl.fmu.warm`); False: every run loads it afresh.
 
     Returns
     -------
@@ -199,7 +205,7 @@ def run_sweep(
     sink, text = open_journal(out / JOURNAL, resume)
     ids = {run.run_id for run in sweep.runs}
     records = read_journal(text, ids) if resume else {}
-    tasks = run_tasks(sweep, set(records), isolate, timeout)
+    tasks = run_tasks(sweep, set(records), isolate, timeout, warm)
     progress = SweepProgress(total=len(sweep.runs), resumed=len(records))
     labels = {run.run_id: run.labels for run in sweep.runs}
     documents = {run.run_id: run.document for run in sweep.runs}

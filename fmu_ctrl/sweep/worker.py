@@ -40,6 +40,10 @@ class RunTask:
         Return the whole result too (to write per-run outputs).
     tracking_tolerance : float or None
         The sweep's tolerance of ``tracks`` [rad]; None: the run's ``output.tracking_tolerance``.
+    warm : bool
+        Start an in-process run from the FMU instance the worker kept from its
+        last run of that FMU, reset (:mod:`fmu_ctrl.fmu.warm`); False: extract,
+        load and instantiate afresh (the cold path, for comparison).
     """
 
     run_id: str
@@ -49,6 +53,7 @@ class RunTask:
     stall_timeout: float
     keep_result: bool = False
     tracking_tolerance: float | None = None
+    warm: bool = True
 
 
 @dataclass
@@ -112,10 +117,14 @@ def simulate_task(task: RunTask, fmu_bytes: bytes | None) -> tuple[Any, Any]:
     if isolate is None:
         isolate = scenario.plant.builtin_model is None
     if not isolate:
+        from fmu_ctrl.fmu.warm import reusing_instances
         from fmu_ctrl.sim.master import simulate
 
         fmu = resolved_fmu(scenario.plant, task.fmu_sha256)
-        return simulate(scenario, fmu=fmu), scenario
+        if not task.warm:
+            return simulate(scenario, fmu=fmu), scenario
+        with reusing_instances():  # the FMU's instance kept for the next run, reset
+            return simulate(scenario, fmu=fmu), scenario
     from fmu_ctrl.isolation.child import simulate_isolated
 
     allow_child_processes()
