@@ -119,6 +119,12 @@ def geared_fmu(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return build_vendor_fmu("geared_arm.py", tmp_path_factory.mktemp("geared"))
 
 
+@pytest.fixture(scope="session")
+def vendor_fmu_shared(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The pythonfmu vendor arm of ``tests/data/vendor/vendor_arm.py`` (the warm-sweep tests)."""
+    return build_vendor_fmu("vendor_arm.py", tmp_path_factory.mktemp("vendor_shared"))
+
+
 @pytest.fixture
 def restore_sys_path() -> Iterator[None]:
     """Undo pythonfmu's sys.path edits: each instance puts its resources folder first, for good."""

@@ -22,7 +22,8 @@ import shutil
 import sys
 import tempfile
 import zipfile
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from contextvars import ContextVar
 from ctypes import POINTER, byref, c_double, c_size_t
 from dataclasses import replace
 from pathlib import Path
@@ -752,11 +753,15 @@ def open_plant(
     -------
     ModelExchangePlant or CoSimulationPlant
     """
-    from fmu_ctrl.fmu.warm import instance_reusing_kind
-
     fmu = fmu if fmu is not None else resolve_fmu(config)
     interface = chosen_interface(fmu.description, config, mode, fmu.path)
     kind = ModelExchangePlant if interface == MODEL_EXCHANGE else CoSimulationPlant
-    # Inside fmu_ctrl.fmu.warm.reusing_instances (a sweep worker): the kind that resets a kept one.
-    kind = instance_reusing_kind(kind, fmu) if load else kind
-    return kind(fmu, config, joints, load)
+    chooser = PLANT_KIND_CHOOSER.get()  # in a sweep worker: reuse a kept instance, reset
+    return (chooser(kind, fmu) if chooser and load else kind)(fmu, config, joints, load)
+
+
+#: Set by :func:`fmu_ctrl.fmu.warm.reusing_instances` for its block: given the plant class
+#: and the FMU, returns the class :func:`open_plant` instantiates.
+PLANT_KIND_CHOOSER: ContextVar[Callable[[type, ResolvedFmu], type] | None] = ContextVar(
+    "fmu_ctrl_plant_kind_chooser", default=None
+)

@@ -43,7 +43,13 @@ from typing import Any
 
 from fmpy.fmi2 import fmi2Boolean, fmi2Integer, fmi2Real, fmi2ValueReference
 
-from fmu_ctrl.fmu.plant import LOG_SINKS, CoSimulationPlant, ModelExchangePlant, PlantFMU
+from fmu_ctrl.fmu.plant import (
+    LOG_SINKS,
+    PLANT_KIND_CHOOSER,
+    CoSimulationPlant,
+    ModelExchangePlant,
+    PlantFMU,
+)
 from fmu_ctrl.fmu.preflight import ResolvedFmu
 from fmu_ctrl.process.interrupts import forget_temp_dir
 
@@ -104,6 +110,10 @@ class InstancePool:
         self._lock = threading.Lock()
         self.pid = os.getpid()  # a forked child starts a pool of its own
         self.renewals: dict[str, int] = {RESET: 0, REINSTANTIATE: 0, "cold": 0}
+
+    def __len__(self) -> int:
+        """Return how many FMUs are kept now."""
+        return len(self._kept)
 
     def take(self, key: tuple) -> KeptFmu | None:
         """Return the kept FMU of `key` for one run (None: load it anew)."""
@@ -168,10 +178,11 @@ def process_pool() -> InstancePool:
 def reusing_instances(pool: InstancePool | None = None) -> Iterator[InstancePool]:
     """Open plants in the block from (and back into) `pool` (default: this process's)."""
     pool = pool if pool is not None else process_pool()
-    token = _POOL.set(pool)
+    token, chooser = _POOL.set(pool), PLANT_KIND_CHOOSER.set(instance_reusing_kind)
     try:
         yield pool
     finally:
+        PLANT_KIND_CHOOSER.reset(chooser)
         _POOL.reset(token)
 
 
@@ -203,9 +214,10 @@ def start_snapshot(plant: PlantFMU) -> bytes:
         refs = [v.valueReference for v in description.modelVariables
                 if v.type == kind and v.causality != "independent"]  # fmt: skip
         if refs:
-            values = (ctype * len(refs))()
-            vr = (fmi2ValueReference * len(refs))(*refs)
-            plant._call(getter, lambda g=getter, r=vr, n=len(refs), v=values:
+            count = len(refs)
+            values = (ctype * count)()
+            vr = (fmi2ValueReference * count)(*refs)
+            plant._call(getter, lambda g=getter, r=vr, n=count, v=values:
                         getattr(fmu, g)(fmu.component, r, n, v))  # fmt: skip
             parts.append(ctypes.string_at(values, ctypes.sizeof(values)))
     return b"".join(parts)
