@@ -1,146 +1,189 @@
-"""Throughput of ``fmu-ctrl sweep``: runs per second with 1 and 2 local workers and a
-Dask LocalCluster (2 worker processes), the parallel efficiency, and the sweep
-machinery's overhead per run against the runs' own wall time in a plain simulate.
+"""Throughput and per-run overhead of ``fmu-ctrl sweep``, this checkout against a baseline one.
 
-The runs are sweep (a) (``scenarios/sweeps/a_kappa_period.json``) as the file
-gives them (20 s sampled runs), every ``--stride``-th run (default 5: 15 of
-the 72, every controller, period and sign of kappa among them), so a round
-takes minutes rather than an hour. Rounds alternate the order of the
-variants, so a machine slowing down for a while does not favour one.
-Prints figures; asserts nothing.
+For each round, each checkout (this one, and ``--baseline`` if given: a
+worktree of another commit, e.g. the merge base) and each worker count, one
+whole sweep runs in a fresh process of its own (``--driver``: the checkout's
+fmu_ctrl first on ``sys.path``), timed from ``run_sweep`` to the last output
+written (worker start, every run, journal, ``runs.csv``, ``sweep.json``,
+figures).  Rounds alternate the order of the checkouts, so a machine slowing
+down for a while does not favour one.  Prints figures; asserts nothing.
 
-Overhead, as ``docs/sweeps.md`` defines it: with one local worker,
+Figures per sweep (W its wall time, n its runs, w its worker processes):
 
-    overhead = (W / n - w) / w
+- runs/s = n / W, and the parallel efficiency W(1) / (2 W(2)) of the same
+  checkout in the same round;
+- **per-run overhead = W·w/n − mean in-loop time**: what a run costs on one
+  core beyond its own loop, everything outside the loop amortized over the
+  runs.  The in-loop time is each run's ``wall_time`` (the simulation loop, as
+  ``fmu-ctrl simulate`` reports it), measured inside the sweep's own workers
+  by ``benchmarks/sweep_loop_probe.py`` (for both checkouts);
+- in the worker: the mean wall of a run from its task to its row, less the loop;
+- whether ``runs.csv`` is byte-identical across checkouts and rounds.
 
-where W is the wall time of the whole ``run_sweep`` + outputs (worker start,
-every run, journal, ``runs.csv``, ``sweep.json``, figures), n the number of
-runs and w the mean of the runs' own wall time as ``fmu-ctrl simulate``
-reports it (``timing.wall_time_s``: the simulation loop), the runs simulated
-one after the other in this process, next to W in the same round (the plain
-runs are a variant in the alternation), so a round's ratio compares like
-loads. One worker, so that W x workers / n is the cost of a run on one
-core and the figure does not depend on how busy the second core is. Each
-round prints its own overhead (the throughput figures are the best round).
-The per-run part alone (a run's wall inside its worker,
-from the task's scenario document to its row, against w) is printed too.
+Sweeps: ``mc240`` (default), a fixed Monte Carlo of 240 sampled 5 s runs at
+1 kHz on the built-in arm with the deployment layer (``scenarios/deployed.json``;
+κ drawn definite of either sign, ±30 % on the initial angles, seed 25), and
+``a``, ``scenarios/sweeps/a_kappa_period.json`` as the file gives it (72 runs).
 
-    python benchmarks/sweep.py [--stride 5] [--rounds 2] [--stop-time 20]
+    git worktree add --detach /tmp/base $(git merge-base HEAD main)
+    python benchmarks/sweep.py --baseline /tmp/base --rounds 3 [--sweep a --workers 2]
 """
 
 import argparse
+import hashlib
 import json
 import os
 import statistics
+import subprocess
+import sys
 import tempfile
 import time
-from dataclasses import replace
 from pathlib import Path
 
-from fmu_ctrl.scenario.scenario import scenario_from_document
-from fmu_ctrl.sim.master import simulate
-from fmu_ctrl.sweep.dask_cluster import DaskExecutor
-from fmu_ctrl.sweep.executor import LocalExecutor
-from fmu_ctrl.sweep.file import load_sweep
-from fmu_ctrl.sweep.run import run_sweep, write_sweep_outputs
-
-PLAIN = "plain simulate (the runs' own wall)"
-ONE, DASK = "1 worker", "Dask LocalCluster (2 processes)"
 ROOT = Path(__file__).resolve().parent.parent
 SWEEP_A = ROOT / "scenarios" / "sweeps" / "a_kappa_period.json"
+PROBE = "sweep_loop_probe"  # benchmarks/sweep_loop_probe.py
+MC240 = {
+    "name": "mc240",
+    "base": str(ROOT / "scenarios" / "deployed.json"),
+    "set": {"simulation.stop_time": 5.0},
+    "axes": [
+        {"path": "plant.kappa", "name": "kappa",
+         "random_kappa": {"definite": "either", "eigenvalues": [0.5, 2.0], "skew": 0.3}},
+        {"path": "plant.parameters.q0[1]", "name": "q0_1", "relative": 0.3},
+        {"path": "plant.parameters.q0[2]", "name": "q0_2", "relative": 0.3},
+    ],
+    "sampling": "monte_carlo",
+    "samples": 240,
+    "seed": 25,
+    "tracking_tolerance": 0.1,
+}  # fmt: skip
 
 
-def benchmark_sweep(folder: Path, stop_time: float | None, stride: int):
-    """Sweep (a), every `stride`-th run, with its stop time or `stop_time` [s]."""
-    document = json.loads(SWEEP_A.read_text())
-    document["base"] = str(SWEEP_A.parent / document["base"])
-    if stop_time is not None:
-        document["set"]["simulation"]["stop_time"] = stop_time
-    path = folder / "a_benchmark.json"
+def sweep_file(name: str, folder: Path) -> Path:
+    """Write the sweep `name` (``mc240`` or ``a``) into `folder`; return its path."""
+    if name == "a":
+        document = json.loads(SWEEP_A.read_text())
+        document["base"] = str(SWEEP_A.parent / document["base"])
+    else:
+        document = MC240
+    path = folder / f"{name}.json"
     path.write_text(json.dumps(document))
+    return path
+
+
+def drive(path: Path, workers: int, out: Path, limit: int | None) -> dict:
+    """Run one whole sweep here (the checkout on ``sys.path``) and return its figures."""
+    from fmu_ctrl.sweep import executor
+    from fmu_ctrl.sweep.file import load_sweep
+    from fmu_ctrl.sweep.run import run_sweep, write_sweep_outputs
+
+    executor.WORKER_PRELOAD.append(PROBE)  # before the forkserver starts
     sweep = load_sweep(path)
-    return replace(sweep, runs=sweep.runs[::stride])
+    if limit is not None:
+        from dataclasses import replace
 
-
-def timed_sweep(sweep, folder: Path, executor) -> tuple[float, float]:
-    """Return the wall time of one whole sweep (outputs included) and its mean run wall."""
+        sweep = replace(sweep, runs=sweep.runs[:limit])
     started = time.perf_counter()
-    records, progress = run_sweep(sweep, folder, executor, quiet=True)
-    write_sweep_outputs(records, sweep, progress, folder, {"kind": "benchmark"})
-    return time.perf_counter() - started, statistics.mean(progress.run_wall_times)
+    records, progress = run_sweep(sweep, out, executor.LocalExecutor(workers), quiet=True)
+    write_sweep_outputs(records, sweep, progress, out, {"kind": "benchmark"})
+    wall = time.perf_counter() - started
+    loops = [r["loop_wall_time"] for r in records.values() if "loop_wall_time" in r]
+    return {
+        "wall": wall, "runs": len(records), "workers": workers,
+        "loop": statistics.mean(loops) if len(loops) == len(records) else None,
+        "in_worker": statistics.mean(progress.run_wall_times),
+        "csv": hashlib.sha256((out / "runs.csv").read_bytes()).hexdigest()[:16],
+        "statuses": sorted({str(r["status"]) for r in records.values()}),
+    }  # fmt: skip
 
 
-def plain_walls(sweep) -> list[float]:
-    """Return each run's own wall time in a plain simulate (as it reports it)."""
-    walls = []
-    for run in sweep.runs:
-        scenario = scenario_from_document(run.document, Path("run.json"), "run")
-        walls.append(simulate(scenario).wall_time)
-    return walls
+def run_driver(checkout: Path, path: Path, workers: int, out: Path, limit: int | None) -> dict:
+    """Run :func:`drive` in a fresh process on `checkout`'s fmu_ctrl; return its figures."""
+    # The forkserver ignores the client's sys.path (Python 3.11): the probe's folder goes
+    # on PYTHONPATH too, after the checkout.
+    path_list = os.pathsep.join([str(checkout), str(Path(__file__).resolve().parent)])
+    env = {**os.environ, "PYTHONPATH": path_list, "FMU_CTRL_SWEEP_PROBE": "1"}
+    command = [sys.executable, __file__, "--driver", str(path), "--workers", str(workers),
+               "--out", str(out)] + (["--limit", str(limit)] if limit else [])  # fmt: skip
+    done = subprocess.run(command, env=env, capture_output=True, text=True, check=False)
+    if done.returncode != 0:
+        raise SystemExit(f"driver on {checkout} failed:\n{done.stderr[-3000:]}")
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+def overhead_ms(figures: dict) -> float | None:
+    """Return W·w/n − mean in-loop time [ms]."""
+    if figures["loop"] is None:
+        return None
+    return (figures["wall"] * figures["workers"] / figures["runs"] - figures["loop"]) * 1e3
+
+
+def line(label: str, f: dict) -> str:
+    """Return one sweep's figures as a line."""
+    over = overhead_ms(f)
+    inside = (f["in_worker"] - f["loop"]) * 1e3 if f["loop"] is not None else float("nan")
+    return (f"  {label:28s} W {f['wall']:7.2f} s  {f['runs'] / f['wall']:6.2f} runs/s  "
+            f"loop {f['loop'] * 1e3 if f['loop'] else float('nan'):7.1f} ms  overhead "
+            f"{over if over is not None else float('nan'):+7.1f} ms/run (in the worker "
+            f"{inside:+6.1f})  csv {f['csv']}  {','.join(f['statuses'])}")  # fmt: skip
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--stride", type=int, default=5, help="every k-th run of sweep (a)")
-    parser.add_argument("--rounds", type=int, default=2)
-    parser.add_argument("--stop-time", type=float, default=None, help="default: the file's")
+    parser.add_argument("--sweep", choices=("mc240", "a"), default="mc240")
+    parser.add_argument("--baseline", type=Path, help="a checkout of another commit")
+    parser.add_argument("--rounds", type=int, default=3)
+    parser.add_argument("--workers", type=int, nargs="+", default=[1, 2])
+    parser.add_argument("--limit", type=int, help="only the first runs of the sweep")
+    parser.add_argument("--driver", type=Path, help=argparse.SUPPRESS)
+    parser.add_argument("--out", type=Path, help=argparse.SUPPRESS)
     args = parser.parse_args()
-    from distributed import LocalCluster
-
-    with (
-        tempfile.TemporaryDirectory() as tmp,
-        LocalCluster(
-            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
-        ) as cluster,
-    ):
+    if args.driver is not None:
+        print(json.dumps(drive(args.driver, args.workers[0], args.out, args.limit)))
+        return
+    checkouts = {"this": ROOT} | ({"baseline": args.baseline} if args.baseline else {})
+    with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
-        sweep = benchmark_sweep(folder, args.stop_time, args.stride)
-        n = len(sweep.runs)
-        dask = DaskExecutor(cluster.scheduler_address)
-        variants = {
-            ONE: lambda: LocalExecutor(1),
-            "2 workers": lambda: LocalExecutor(2),
-            DASK: lambda: dask,
-        }
-        walls: dict[str, list[float]] = {name: [] for name in (PLAIN, *variants)}
-        run_walls: list[float] = []
+        path = sweep_file(args.sweep, folder)
+        for name, checkout in checkouts.items():  # builds and caches, untimed
+            run_driver(checkout, path, 1, folder / f"warmup-{name}", 2)
+        results: dict[tuple[str, int], list[dict]] = {}
         for r in range(args.rounds):
-            order = [PLAIN, *variants]
-            for name in order if r % 2 == 0 else reversed(order):
-                if name == PLAIN:
-                    walls[PLAIN].append(sum(plain_walls(sweep)))
-                else:
-                    out = folder / f"{r}-{name[:1]}"
-                    wall, run_wall = timed_sweep(sweep, out, variants[name]())
-                    walls[name].append(wall)
-                    run_walls += [run_wall] if name == ONE else []
-                # As it goes: a round cut short on a loaded machine still says something.
-                print(f"round {r}: {name}: {walls[name][-1]:.1f} s, load "
-                      f"{os.getloadavg()[0]:.1f}", flush=True)  # fmt: skip
-        dask.close()
-    report(sweep, n, walls, run_walls, args)
+            order = list(checkouts) if r % 2 == 0 else list(reversed(checkouts))
+            for name in order:
+                for w in args.workers:
+                    f = run_driver(checkouts[name], path, w, folder / f"{r}-{name}-{w}", args.limit)
+                    results.setdefault((name, w), []).append(f)
+                    print(f"round {r}:{line(f'{name}, {w} worker(s)', f)[1:]}  load "
+                          f"{os.getloadavg()[0]:.1f}", flush=True)  # fmt: skip
+    report(results, checkouts, args)
 
 
-def report(sweep, n, walls, run_walls, args) -> None:
-    """Print the figures: throughput from the best round, overheads per round (same round)."""
-    stop = sweep.runs[0].document["simulation"]["stop_time"]
-    print(f"sweep (a), every {args.stride}th run: {n} runs of stop time {stop:g} s, "
-          f"{args.rounds} rounds, load average {os.getloadavg()[0]:.1f} at the end")  # fmt: skip
-    best = {name: min(v) for name, v in walls.items()}
-    for name, wall in best.items():
-        print(f"  {name:40s} {wall:8.2f} s   {n / wall:7.3f} runs/s   rounds: "
-              + ", ".join(f"{w:.1f}" for w in walls[name]))  # fmt: skip
-    one = best[ONE]
-    for name in ("2 workers", DASK):
-        print(f"  parallel efficiency {name:27s} {one / best[name] / 2:6.1%}  (speed-up / 2)")
-    for r, (sweep_wall, plain_total, inside) in enumerate(
-        zip(walls[ONE], walls[PLAIN], run_walls, strict=True)
-    ):
-        w = plain_total / n
-        overhead = sweep_wall / n - w
-        print(f"  round {r}: overhead per run, 1 worker, whole sweep {overhead / w:+.1%} "
-              f"({overhead * 1000:+.0f} ms of {w:.2f} s); in the run itself "
-              f"(document to row) {(inside - w) / w:+.1%}")  # fmt: skip
+def report(results: dict, checkouts: dict, args: argparse.Namespace) -> None:
+    """Print the medians over rounds and, per round, the ratios baseline / this."""
+    load = os.getloadavg()
+    print(f"sweep {args.sweep}, {args.rounds} rounds, load average {load[0]:.1f} "
+          f"{load[1]:.1f} {load[2]:.1f} at the end")  # fmt: skip
+    for (name, w), runs in results.items():
+        wall = statistics.median(f["wall"] for f in runs)
+        over = statistics.median(overhead_ms(f) for f in runs)
+        print(f"  {name}, {w} worker(s): median W {wall:.2f} s, median overhead {over:+.1f} ms/run")
+    for name in checkouts:
+        if 1 in args.workers and 2 in args.workers:
+            eff = [a["wall"] / (2 * b["wall"]) for a, b in
+                   zip(results[(name, 1)], results[(name, 2)], strict=True)]  # fmt: skip
+            print(f"  parallel efficiency, {name}: " + ", ".join(f"{e:.0%}" for e in eff))
+    hashes = {f["csv"] for runs in results.values() for f in runs}
+    print(f"  runs.csv identical across checkouts and rounds: {len(hashes) == 1}")
+    if "baseline" in checkouts:
+        for w in args.workers:
+            ratios = [b["wall"] / t["wall"] for t, b in
+                      zip(results[("this", w)], results[("baseline", w)], strict=True)]  # fmt: skip
+            print(
+                f"  W baseline / this, {w} worker(s), per round: "
+                + ", ".join(f"{x:.2f}" for x in ratios)
+            )
 
 
 if __name__ == "__main__":
