@@ -26,7 +26,10 @@ Sweeps: ``mc240`` (default), a fixed Monte Carlo of 240 sampled 5 s runs at
 ``a``, ``scenarios/sweeps/a_kappa_period.json`` as the file gives it (72 runs).
 
     git worktree add --detach /tmp/base $(git merge-base HEAD main)
-    python benchmarks/sweep.py --baseline /tmp/base --rounds 3 [--sweep a --workers 2]
+    python benchmarks/sweep.py --baseline /tmp/base --rounds 3 [--sweep a --workers 2] [--cold]
+
+``--cold`` adds this checkout with every run loading its FMU afresh
+(``run_sweep(..., warm=False)``) as a third variant: the warm workers alone.
 """
 
 import argparse
@@ -72,8 +75,11 @@ def sweep_file(name: str, folder: Path) -> Path:
     return path
 
 
-def drive(path: Path, workers: int, out: Path, limit: int | None) -> dict:
-    """Run one whole sweep here (the checkout on ``sys.path``) and return its figures."""
+def drive(path: Path, workers: int, out: Path, limit: int | None, cold: bool) -> dict:
+    """Run one whole sweep here (the checkout on ``sys.path``) and return its figures.
+
+    `cold`: every run loads its FMU afresh (``run_sweep(..., warm=False)``, this checkout).
+    """
     from fmu_ctrl.sweep import executor
     from fmu_ctrl.sweep.file import load_sweep
     from fmu_ctrl.sweep.run import run_sweep, write_sweep_outputs
@@ -85,7 +91,9 @@ def drive(path: Path, workers: int, out: Path, limit: int | None) -> dict:
 
         sweep = replace(sweep, runs=sweep.runs[:limit])
     started = time.perf_counter()
-    records, progress = run_sweep(sweep, out, executor.LocalExecutor(workers), quiet=True)
+    options = {"warm": False} if cold else {}
+    records, progress = run_sweep(sweep, out, executor.LocalExecutor(workers), quiet=True,
+                                  **options)  # fmt: skip
     write_sweep_outputs(records, sweep, progress, out, {"kind": "benchmark"})
     wall = time.perf_counter() - started
     loops = [r["loop_wall_time"] for r in records.values() if "loop_wall_time" in r]
@@ -98,7 +106,8 @@ def drive(path: Path, workers: int, out: Path, limit: int | None) -> dict:
     }  # fmt: skip
 
 
-def run_driver(checkout: Path, path: Path, workers: int, out: Path, limit: int | None) -> dict:
+def run_driver(checkout: Path, path: Path, workers: int, out: Path, limit: int | None,
+               cold: bool = False) -> dict:  # fmt: skip
     """Run :func:`drive` in a fresh process on `checkout`'s fmu_ctrl; return its figures."""
     # The forkserver ignores the client's sys.path (Python 3.11): the probe's folder goes
     # on PYTHONPATH too, after the checkout.
@@ -106,6 +115,7 @@ def run_driver(checkout: Path, path: Path, workers: int, out: Path, limit: int |
     env = {**os.environ, "PYTHONPATH": path_list, "FMU_CTRL_SWEEP_PROBE": "1"}
     command = [sys.executable, __file__, "--driver", str(path), "--workers", str(workers),
                "--out", str(out)] + (["--limit", str(limit)] if limit else [])  # fmt: skip
+    command += ["--cold"] if cold else []
     done = subprocess.run(command, env=env, capture_output=True, text=True, check=False)
     if done.returncode != 0:
         raise SystemExit(f"driver on {checkout} failed:\n{done.stderr[-3000:]}")
@@ -136,24 +146,31 @@ def main() -> None:
     parser.add_argument("--rounds", type=int, default=3)
     parser.add_argument("--workers", type=int, nargs="+", default=[1, 2])
     parser.add_argument("--limit", type=int, help="only the first runs of the sweep")
+    parser.add_argument(
+        "--cold",
+        action="store_true",
+        help="also this checkout with warm=False (every run loads its FMU)",
+    )
     parser.add_argument("--driver", type=Path, help=argparse.SUPPRESS)
     parser.add_argument("--out", type=Path, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.driver is not None:
-        print(json.dumps(drive(args.driver, args.workers[0], args.out, args.limit)))
+        print(json.dumps(drive(args.driver, args.workers[0], args.out, args.limit, args.cold)))
         return
-    checkouts = {"this": ROOT} | ({"baseline": args.baseline} if args.baseline else {})
+    checkouts = {"this": ROOT} | ({"this-cold": ROOT} if args.cold else {})
+    checkouts |= {"baseline": args.baseline} if args.baseline else {}
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
         path = sweep_file(args.sweep, folder)
         for name, checkout in checkouts.items():  # builds and caches, untimed
-            run_driver(checkout, path, 1, folder / f"warmup-{name}", 2)
+            run_driver(checkout, path, 1, folder / f"warmup-{name}", 2, name == "this-cold")
         results: dict[tuple[str, int], list[dict]] = {}
         for r in range(args.rounds):
             order = list(checkouts) if r % 2 == 0 else list(reversed(checkouts))
             for name in order:
                 for w in args.workers:
-                    f = run_driver(checkouts[name], path, w, folder / f"{r}-{name}-{w}", args.limit)
+                    out = folder / f"{r}-{name}-{w}"
+                    f = run_driver(checkouts[name], path, w, out, args.limit, name == "this-cold")
                     results.setdefault((name, w), []).append(f)
                     print(f"round {r}:{line(f'{name}, {w} worker(s)', f)[1:]}  load "
                           f"{os.getloadavg()[0]:.1f}", flush=True)  # fmt: skip
@@ -176,12 +193,12 @@ def report(results: dict, checkouts: dict, args: argparse.Namespace) -> None:
             print(f"  parallel efficiency, {name}: " + ", ".join(f"{e:.0%}" for e in eff))
     hashes = {f["csv"] for runs in results.values() for f in runs}
     print(f"  runs.csv identical across checkouts and rounds: {len(hashes) == 1}")
-    if "baseline" in checkouts:
+    for other in (name for name in checkouts if name != "this"):
         for w in args.workers:
             ratios = [b["wall"] / t["wall"] for t, b in
-                      zip(results[("this", w)], results[("baseline", w)], strict=True)]  # fmt: skip
+                      zip(results[("this", w)], results[(other, w)], strict=True)]  # fmt: skip
             print(
-                f"  W baseline / this, {w} worker(s), per round: "
+                f"  W {other} / this, {w} worker(s), per round: "
                 + ", ".join(f"{x:.2f}" for x in ratios)
             )
 

@@ -49,3 +49,32 @@ def test_a_bad_sweep_override_is_a_scenario_error():
     with pytest.raises(fmu_ctrl.ScenarioError, match=r"^<sweep dict> \(run controller.gamma=0.5\)"
                        r": controller.k_delta: -1 is less than"):  # fmt: skip
         fmu_ctrl.sweep(two_runs(), overrides={"controller.k_delta": -1})
+
+
+def test_run_scenarios_returns_a_row_per_document_in_order_on_kept_workers(tmp_path):
+    from fmu_ctrl.exceptions import ScenarioError
+    from fmu_ctrl.sweep.api import run_scenarios
+    from fmu_ctrl.sweep.executor import LocalExecutor
+
+    base = json.loads(PAPER.read_text())
+    base["simulation"].update(stop_time=0.2, output_interval=0.05)
+    documents = []
+    for gamma in (1.0, 0.5, 1.0):  # the same scenario twice: two rows, the same id
+        document = json.loads(json.dumps(base))
+        document["controller"]["gamma"] = gamma
+        documents.append(document)
+    sweep_rows = fmu_ctrl.sweep(two_runs(set={k: v for k, v in SET.items() if "k_delta" not in k}),
+                                workers=1)  # fmt: skip
+    with LocalExecutor(1) as executor:
+        batches = [run_scenarios(documents, executor) for _ in range(2)]
+    first, second = batches  # the second batch on warm workers: the same rows
+    assert [{**b, "wall_time": a["wall_time"]} for a, b in zip(first, second, strict=True)] == first
+    rows = batches[0]
+    assert rows[0]["run_id"] == rows[2]["run_id"] != rows[1]["run_id"]
+    by_gamma = {row["gamma"]: row for row in sweep_rows}
+    for row, gamma in zip(rows, (1.0, 0.5, 1.0), strict=True):
+        assert row["status"] == "ok" and row["run_id"] == by_gamma[gamma]["run_id"]
+        assert row["max_abs_e_last_quarter"] == by_gamma[gamma]["max_abs_e_last_quarter"]
+    bad = [documents[0], {**documents[1], "controller": {"type": "nussbaum_pid", "gamma": -1}}]
+    with pytest.raises(ScenarioError, match=r"^documents\[1\]: controller"):
+        run_scenarios(bad, executor)
