@@ -116,7 +116,9 @@ def run_driver(checkout: Path, path: Path, workers: int, out: Path, limit: int |
     command = [sys.executable, __file__, "--driver", str(path), "--workers", str(workers),
                "--out", str(out)] + (["--limit", str(limit)] if limit else [])  # fmt: skip
     command += ["--cold"] if cold else []
-    done = subprocess.run(command, env=env, capture_output=True, text=True, check=False)
+    # Not from a checkout's folder: the forkserver's `python -c` puts its working folder first.
+    done = subprocess.run(command, env=env, capture_output=True, text=True, check=False,
+                          cwd=out.parent)  # fmt: skip
     if done.returncode != 0:
         raise SystemExit(f"driver on {checkout} failed:\n{done.stderr[-3000:]}")
     return json.loads(done.stdout.strip().splitlines()[-1])
