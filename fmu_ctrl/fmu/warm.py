@@ -227,7 +227,8 @@ class InstanceReusing:
     """Mixin of the plant classes: start from a kept instance, keep it at the end (see above)."""
 
     def __init__(self, fmu: ResolvedFmu, *args: Any, **kwargs: Any) -> None:
-        self._pool = _POOL.get() or process_pool()
+        pool = _POOL.get()  # an empty pool is falsy (len 0): compared with None
+        self._pool = pool if pool is not None else process_pool()
         self._key = fmu_key(fmu, self.interface)
         self._kept: KeptFmu | None = None
         self._reference: tuple[bytes, dict] | None = None

@@ -71,7 +71,7 @@ def test_run_scenarios_returns_a_row_per_document_in_order_on_kept_workers(tmp_p
     assert [{**b, "wall_time": a["wall_time"]} for a, b in zip(first, second, strict=True)] == first
     rows = batches[0]
     assert rows[0]["run_id"] == rows[2]["run_id"] != rows[1]["run_id"]
-    by_gamma = {row["gamma"]: row for row in sweep_rows}
+    by_gamma = {row["controller.gamma"]: row for row in sweep_rows}
     for row, gamma in zip(rows, (1.0, 0.5, 1.0), strict=True):
         assert row["status"] == "ok" and row["run_id"] == by_gamma[gamma]["run_id"]
         assert row["max_abs_e_last_quarter"] == by_gamma[gamma]["max_abs_e_last_quarter"]
