@@ -40,12 +40,15 @@ def add_parser(commands: Commands) -> None:
 
 def study_executor(args: argparse.Namespace) -> tuple[Any, dict[str, Any]]:
     """Return the executor the command line asks for and how ``tune.json`` describes it."""
-    from fmu_ctrl.sweep.executor import DaskExecutor, LocalExecutor
+    from fmu_ctrl.sweep.dask_cluster import DaskExecutor
+    from fmu_ctrl.sweep.executor import LocalExecutor
 
     if args.dask is not None:
         executor = DaskExecutor(args.dask)
         return executor, {"kind": "dask", "address": args.dask, "workers": executor.workers}
     executor = LocalExecutor(args.workers or os.cpu_count() or 1)
+    # Kept for the whole study: the workers keep the plant FMUs and the controller loaded.
+    executor.__enter__()
     return executor, {"kind": "local", "workers": executor.workers}
 
 
@@ -76,8 +79,7 @@ def run(args: argparse.Namespace) -> int:
                         progress=None if args.quiet else print_progress,
                     )  # fmt: skip
             finally:
-                if args.dask is not None:
-                    executor.close()
+                executor.close()
         review_step = None
         if outcome.best is not None and not outcome.interrupted:
             document = best_document(tune, dict(outcome.best.params))

@@ -3,7 +3,8 @@
 from helpers import run_cli
 from helpers.tune_cases import study_csv, tune_file
 
-from fmu_ctrl.sweep.executor import DaskExecutor, LocalExecutor
+from fmu_ctrl.sweep.dask_cluster import DaskExecutor
+from fmu_ctrl.sweep.executor import LocalExecutor
 
 
 def test_study_on_dask_gives_the_local_trials(tmp_path, dask_cluster):
