@@ -105,11 +105,13 @@ def run_and_write(
     figures: "FigureWorker | None",
 ) -> int:
     """Run the checked scenario and write its results; return the exit status."""
-    from fmu_ctrl.outputs.directory import FIXED_NAMES, OutputDirectory
+    from fmu_ctrl.outputs.directory import OutputDirectory
+    from fmu_ctrl.outputs.write import output_file_names
 
     with run_function(args, scenario) as run:
         with OutputDirectory(args.out or scenario.output.directory) as directory:
-            directory.refuse_foreign(FIXED_NAMES)  # the user's own results.csv is never replaced
+            # The user's own results.csv or positions.png is never replaced.
+            directory.refuse_foreign(output_file_names(scenario))
             result = run_watched(run, scenario, signals, args.quiet)
             talk = {"verbose": args.verbose, "overrides": cli_overrides(args)}
             return write_and_report(result, scenario, directory, signals, args.quiet, figures,

@@ -247,3 +247,19 @@ def failure(
     """Return ``could not write DIR/NAME: REASON (kept: ...)``."""
     kept = ", ".join(p.name for p in written) or "nothing"
     return OutputWriteError(f"could not write {directory.path / name}: {reason} (kept: {kept})")
+
+
+def output_file_names(scenario: Scenario) -> tuple[str, ...]:
+    """Return every file name a run of `scenario` may write into its output folder.
+
+    ``simulate`` refuses a folder where one of them is a file fmu-ctrl did not
+    write (:meth:`~fmu_ctrl.outputs.directory.OutputDirectory.refuse_foreign`):
+    the user's own ``positions.png`` is never replaced, as their results.csv is not.
+    """
+    from fmu_ctrl.outputs.figure_data import figure_file_names
+
+    output = scenario.output
+    names = ["results.csv", "results.mat"]
+    if output.figures:
+        names += figure_file_names(output.figure_formats)
+    return (*names, "summary.json")

@@ -166,3 +166,19 @@ def test_a_users_own_results_file_is_never_replaced(tmp_path, capsys, name):
         "another folder\n"
     )
     assert (out / name).read_text() == "the user's own data\n"
+
+
+@pytest.mark.parametrize("name", ["positions.png", "results.mat"])
+def test_a_users_own_figure_or_mat_file_is_never_replaced(tmp_path, capsys, name):
+    """A file named like one of the run's figures (or results.mat): refused, the file untouched."""
+    from fmu_ctrl.cli.main import main
+
+    out = tmp_path / "mine"
+    out.mkdir()
+    (out / name).write_bytes(b"the user's own picture")
+    status = main(["simulate", str(PAPER), "--quiet", "-o", str(out), "--set",
+                   "simulation.stop_time=0.05"])  # fmt: skip
+    assert status == 2
+    assert f"{name} is there and fmu-ctrl did not write it" in capsys.readouterr().err
+    assert (out / name).read_bytes() == b"the user's own picture"
+    assert not (out / "results.csv").exists()
