@@ -1,6 +1,5 @@
 """What ``simulate`` prints while and after it runs: the progress bar, the end-of-run figures."""
 
-import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -8,43 +7,6 @@ from fmu_ctrl.outputs.echo import quote_text
 
 if TYPE_CHECKING:
     from fmu_ctrl.sim.recording import SimulationResult
-
-
-class progress_bar:  # noqa: N801 - used like a function in a with-statement
-    """A tqdm bar over simulated time on stderr, off when quiet or not a terminal.
-
-    Parameters
-    ----------
-    stop_time : float
-        Simulated time at 100 %.
-    quiet : bool
-        Disable the bar.
-    """
-
-    def __init__(self, stop_time: float, quiet: bool) -> None:
-        from tqdm import tqdm
-
-        self._bar = tqdm(
-            total=stop_time,
-            unit="s",
-            desc="simulating",
-            file=sys.stderr,
-            disable=quiet or not sys.stderr.isatty(),
-            bar_format="{desc}: {percentage:3.0f}%|{bar}| t = {n:.2f}/{total:g} s [{elapsed}]",
-        )
-        self._shown = 0.0
-
-    def __enter__(self) -> "progress_bar":
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self._bar.close()
-
-    def __call__(self, t: float) -> None:
-        """Advance the bar to simulated time `t`."""
-        if t > self._shown:
-            self._bar.update(t - self._shown)
-            self._shown = t
 
 
 def print_run_summary(

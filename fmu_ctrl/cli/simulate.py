@@ -20,9 +20,10 @@ from fmu_ctrl.cli.arguments import (
     read_cli_document,
 )
 from fmu_ctrl.cli.fmi_logging import add_fmi_logging_flags, fmi_logging_to
-from fmu_ctrl.cli.run_report import print_run_summary, progress_bar
+from fmu_ctrl.cli.run_report import print_run_summary
 from fmu_ctrl.exceptions import InputError
 from fmu_ctrl.outputs.echo import quote_text
+from fmu_ctrl.outputs.progress import TimeBar
 from fmu_ctrl.sim.status import EXIT_FAILED, EXIT_INTERRUPTED, RunStatus
 
 if TYPE_CHECKING:
@@ -127,7 +128,7 @@ def run_watched(
     rows: list[list[float]] = []
     started = time.perf_counter()
     try:
-        with progress_bar(scenario.simulation.stop_time, quiet) as progress:
+        with TimeBar(scenario.simulation.stop_time, quiet) as progress:
             with signals.interruptible():
                 return run(scenario, progress, rows.append)
     except KeyboardInterrupt:

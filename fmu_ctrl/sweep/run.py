@@ -21,6 +21,7 @@ from typing import Any
 
 from fmu_ctrl.exceptions import FmuCtrlWarning, InputError
 from fmu_ctrl.outputs.directory import OutputDirectory, file_sha256, os_reason
+from fmu_ctrl.outputs.progress import RunsBar
 from fmu_ctrl.outputs.write import atomic_write_bytes
 from fmu_ctrl.scenario.scenario import BUILTIN_PLANT, scenario_from_document
 from fmu_ctrl.sweep.file import Sweep
@@ -209,7 +210,7 @@ def run_sweep(
     progress = SweepProgress(total=len(sweep.runs), resumed=len(records))
     labels = {run.run_id: run.labels for run in sweep.runs}
     documents = {run.run_id: run.document for run in sweep.runs}
-    with sink, progress_bar(progress, quiet) as bar:
+    with sink, RunsBar(progress.total, progress.resumed, quiet) as bar:
         try:
             for outcome in executor.outcomes(tasks):
                 record = keep_outcome(outcome, labels[outcome.run_id], sink)
@@ -221,7 +222,7 @@ def run_sweep(
                 progress.run_wall_times.append(outcome.wall_time)
                 if outcome.result is not None:
                     write_run_outputs(outcome, documents[outcome.run_id], sweep, out)
-                bar.update(progress)
+                bar.update(progress.failed)
         except KeyboardInterrupt:
             progress.interrupted = True
             executor.cancel()
@@ -293,34 +294,3 @@ def write_sweep_outputs(
         atomic_write_bytes(written[-1], payload)
     out.write_manifest(new)
     return written
-
-
-class progress_bar:  # noqa: N801 - used like a function in a with-statement
-    """A tqdm bar over runs on stderr: done, failed, time left; off when quiet or not a tty."""
-
-    def __init__(self, progress: SweepProgress, quiet: bool) -> None:
-        import sys
-
-        from tqdm import tqdm
-
-        self._bar = tqdm(
-            total=progress.total,
-            initial=progress.resumed,
-            unit="run",
-            desc="sweep",
-            file=sys.stderr,
-            disable=quiet or not sys.stderr.isatty(),
-            bar_format="{desc}: {n}/{total} runs |{bar}| {postfix} [{elapsed}<{remaining}]",
-        )
-        self._bar.set_postfix_str("0 failed")
-
-    def __enter__(self) -> "progress_bar":
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self._bar.close()
-
-    def update(self, progress: SweepProgress) -> None:
-        """Show one more finished run."""
-        self._bar.set_postfix_str(f"{progress.failed} failed", refresh=False)
-        self._bar.update(1)
