@@ -40,7 +40,9 @@ PURE_MAY_IMPORT = frozenset({"exceptions"})
 CONFINED = {
     "fmpy": frozenset({"fmu", "export.container"}),  # the container FMU is fmpy's
     "control": frozenset({"review.stability"}),
-    "matplotlib": frozenset({"outputs.plots", "review.plots", "sweep.plots", "tune.plots"}),
+    "matplotlib": frozenset(
+        {"outputs.plots", "outputs.pyplot_files", "review.plots", "sweep.plots", "tune.plots"}
+    ),
     "optuna": frozenset({"tune"}),
     "ctypes": frozenset({"fmu", "compiled", "process"}),
 }

@@ -8,21 +8,17 @@ metric, diverged and failed cells drawn distinct.  Sampled (Monte Carlo or
 Latin hypercube): a histogram of the metric and the fraction that tracks.
 """
 
-import io
 import math
 import textwrap
 from typing import Any
 
-import matplotlib
+import numpy as np
+from matplotlib.colors import ListedColormap
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402 - after choosing the file backend
-import numpy as np  # noqa: E402
-from matplotlib.colors import ListedColormap  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
-
-from fmu_ctrl.sweep.file import Sweep  # noqa: E402
-from fmu_ctrl.sweep.output import cell, tracks  # noqa: E402
+from fmu_ctrl.outputs.pyplot_files import plt, png_bytes
+from fmu_ctrl.sweep.file import Sweep
+from fmu_ctrl.sweep.output import cell, tracks
 
 #: Characters per line of a figure title (a 7-inch figure at 9 pt).
 TITLE_WIDTH = 90
@@ -71,14 +67,6 @@ def facet_groups(records: list[dict[str, Any]], facets: list[str]) -> dict[str, 
     return dict(sorted(groups.items()))
 
 
-def png(fig: Figure) -> bytes:
-    """Return a figure as PNG bytes (no timestamp metadata) and close it."""
-    buffer = io.BytesIO()
-    fig.savefig(buffer, format="png", dpi=110, metadata={"Software": None})
-    plt.close(fig)
-    return buffer.getvalue()
-
-
 def sweep_figures(records: dict[str, dict[str, Any]], sweep: Sweep) -> dict[str, bytes]:
     """Return the figures for a sweep's finished runs, by file name."""
     rows = [records[k] for k in sorted(records)]
@@ -87,12 +75,12 @@ def sweep_figures(records: dict[str, dict[str, Any]], sweep: Sweep) -> dict[str,
     numeric, facets = split_axes(rows, sweep)
     groups = facet_groups(rows, facets)
     if sweep.sampling:
-        return {"envelope_histogram.png": png(histogram_figure(groups, sweep))}
+        return {"envelope_histogram.png": png_bytes(histogram_figure(groups, sweep))}
     if len(numeric) == 1:
-        return {"envelope_line.png": png(line_figure(groups, numeric[0], sweep))}
+        return {"envelope_line.png": png_bytes(line_figure(groups, numeric[0], sweep))}
     if len(numeric) == 2:
-        return {"envelope_heatmap.png": png(heatmap_figure(groups, numeric, sweep))}
-    return {"envelope_fraction.png": png(fraction_figure(groups, sweep))}
+        return {"envelope_heatmap.png": png_bytes(heatmap_figure(groups, numeric, sweep))}
+    return {"envelope_fraction.png": png_bytes(fraction_figure(groups, sweep))}
 
 
 def line_figure(groups: dict[str, list[dict]], axis: str, sweep: Sweep) -> Figure:

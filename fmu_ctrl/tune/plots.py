@@ -5,16 +5,11 @@ default evaluator (PED-ANOVA, no scikit-learn), which needs at least two
 parameters and a few complete trials: with fewer, that figure is not drawn.
 """
 
-import io
 import warnings
 
-import matplotlib
+import optuna
 
-matplotlib.use("Agg")  # files only: no display
-import matplotlib.pyplot as plt  # noqa: E402
-import optuna  # noqa: E402
-
-DPI = 110
+from fmu_ctrl.outputs.pyplot_files import plt, png_bytes
 
 
 def figure_bytes(axes: object) -> bytes:
@@ -22,10 +17,7 @@ def figure_bytes(axes: object) -> bytes:
     figure = getattr(axes, "figure", None) or axes.flat[0].figure  # type: ignore[attr-defined]
     figure.set_size_inches(8.5, 4.5)
     figure.tight_layout()
-    buffer = io.BytesIO()
-    figure.savefig(buffer, format="png", dpi=DPI, metadata={"Software": None})
-    plt.close(figure)
-    return buffer.getvalue()
+    return png_bytes(figure)
 
 
 def study_figures(study: optuna.Study) -> dict[str, bytes]:
