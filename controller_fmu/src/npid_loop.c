@@ -66,6 +66,53 @@ static int record_row(NpidLoop *loop)
            fabs(row[loop->zeta_column]) > loop->max_zeta;
 }
 
+/* tau_d(t) of TableDisturbance.at, the same operations: the rows at or before t (bisect_right),
+ * the end rows outside the table, else the straight line between the rows around t. */
+static void disturbance_at(const NpidLoop *loop, double t, double *tau)
+{
+    const double *times = loop->disturbance_times, *values = loop->disturbance_values;
+    const int n = loop->joints, rows = loop->disturbance_rows;
+    int lo = 0, hi = rows, i;
+
+    while (lo < hi) { /* the first row after t */
+        int mid = lo + (hi - lo) / 2;
+        if (t < times[mid]) {
+            hi = mid;
+        } else {
+            lo = mid + 1;
+        }
+    }
+    if (lo == 0 || lo == rows) {
+        const double *row = values + (lo == 0 ? 0 : rows - 1) * n;
+        for (i = 0; i < n; i++) {
+            tau[i] = row[i];
+        }
+        return;
+    }
+    {
+        const double *a = values + (lo - 1) * n, *b = values + lo * n;
+        double w = (t - times[lo - 1]) / (times[lo] - times[lo - 1]);
+        for (i = 0; i < n; i++) {
+            tau[i] = a[i] + w * (b[i] - a[i]);
+        }
+    }
+}
+
+/* Hand the FMU the command: u itself, or u + tau_d(t) with a disturbance; the status. */
+static int write_command(NpidLoop *loop, double t)
+{
+    int i;
+
+    if (loop->disturbance_rows == 0) {
+        return loop->set_real(loop->component, loop->vr_u, loop->n_u, loop->u);
+    }
+    disturbance_at(loop, t, loop->u_plant);
+    for (i = 0; i < loop->joints; i++) {
+        loop->u_plant[i] = loop->u[i] + loop->u_plant[i];
+    }
+    return loop->set_real(loop->component, loop->vr_u, loop->n_u, loop->u_plant);
+}
+
 /* fmi2DoStep `substeps` times over [t, t + h]; return an event or CHUNK_DONE. */
 static int advance_plant(NpidLoop *loop, double t)
 {
@@ -73,6 +120,14 @@ static int advance_plant(NpidLoop *loop, double t)
 
     for (j = 0; j < loop->substeps; j++) {
         double start = t + (double)j * loop->step;
+        if (loop->disturbance_rows != 0) { /* tau_d at the doStep's start, u held */
+            status = write_command(loop, start);
+            if (status > NPID_LAST_GOOD_STATUS) {
+                loop->status = status;
+                return NPID_LOOP_SET_FAILED;
+            }
+            loop->t_input = start + loop->step;
+        }
         status = loop->do_step(loop->component, start, loop->step, 1);
         if (++loop->since_beat >= loop->beat_every && loop->beat != NULL) {
             long calls = loop->since_beat;
@@ -114,7 +169,7 @@ static int one_step(NpidLoop *loop)
     if (code == NPID_NONFINITE_MEASUREMENT) {
         return NPID_LOOP_NONFINITE;
     }
-    status = loop->set_real(loop->component, loop->vr_u, loop->n_u, loop->u);
+    status = write_command(loop, loop->t_input);
     if (status > NPID_LAST_GOOD_STATUS) {
         loop->status = status;
         return NPID_LOOP_SET_FAILED;

@@ -96,6 +96,14 @@ typedef struct {
     NpidBeat beat;              /* NULL: none; called once beat_every calls are due */
     long beat_every;            /* the caller tunes it (1 for a slow FMU) */
     long since_beat;            /* fmi2DoStep calls not yet told (the caller takes the rest) */
+    /* the disturbance tau_d(t) at the plant input (fmu_ctrl/sim/disturbance.py), none when
+     * disturbance_rows is 0: the FMU is then handed u + tau_d(t) (the raw path's mapping
+     * scales nothing), t the doStep's start, or at a sample the last doStep's end (0 first) */
+    int disturbance_rows;       /* k >= 2 rows of the table */
+    const double *disturbance_times;  /* k non-decreasing times, a time twice is a step */
+    const double *disturbance_values; /* [row][joint], in the FMU input's unit */
+    double *u_plant;            /* n: u + tau_d(t), what fmi2SetReal is given */
+    double t_input;             /* the time of tau_d at the next sample's write */
 } NpidLoop;
 
 /* Run steps loop->k .. k_end - 1, or up to the first event; return the event. */

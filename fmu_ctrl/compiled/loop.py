@@ -141,6 +141,22 @@ class ChunkLoop:
         (loop.q_column, loop.u_column, loop.zeta_column, loop.max_abs_q, loop.max_abs_u,
          loop.max_zeta) = limits  # fmt: skip
 
+    def set_disturbance(self, times: list[float], values: list[float], command: ctypes.Array) -> None:
+        """Have the loop hand the FMU ``u + tau_d(t)`` (``npid_loop.h``, the disturbance fields).
+
+        Parameters
+        ----------
+        times, values : list of float
+            The table's k times and its k x n values row by row (TableDisturbance's).
+        command : ctypes array
+            Where the controller now writes u; the plant's input buffer gets u + tau_d.
+        """
+        loop = self.loop
+        self._disturbance = (doubles(times), doubles(values), command)  # C points into them
+        loop.disturbance_times, loop.disturbance_values = self._disturbance[:2]
+        loop.u_plant, loop.u = loop.u, ctypes.cast(command, Doubles)
+        loop.disturbance_rows, loop.t_input = len(times), 0.0
+
     def start_estimator(self, q0: list[float]) -> None:
         """Start the estimator at rest at the positions `q0`."""
         self.q_previous[:] = q0

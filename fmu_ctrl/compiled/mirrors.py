@@ -232,6 +232,11 @@ class NpidLoop(Structure):
         ("beat", BEAT),
         ("beat_every", c_long),
         ("since_beat", c_long),
+        ("disturbance_rows", c_int),
+        ("disturbance_times", Doubles),
+        ("disturbance_values", Doubles),
+        ("u_plant", Doubles),
+        ("t_input", c_double),
     ]
 
 

@@ -13,9 +13,11 @@ wraps a plant so that every loop sees tau_d at the time the plant is evaluated:
 - a co-simulation plant: at the start of every doStep (held over a substep, as
   an FMI 2 co-simulation input is).
 
-Everything else is the wrapped plant's.  The compiled loops drive the FMU
-through raw calls on its buffers, past this wrapper: a scenario with a
-disturbance runs the Python loops (``python_only_feature``).
+Everything else is the wrapped plant's.  The compiled sampled loops that
+drive the FMU through raw calls on its buffers (:func:`unwrapped` gives them
+the plant) add tau_d themselves at the same times with the same arithmetic:
+:class:`RawDisturbance` in the per-step raw loop, ``npid_loop.c`` in the loop
+in C; their mapping scales nothing, so the FMU input is ``u + tau_d(t)``.
 """
 
 from collections.abc import Sequence
@@ -87,3 +89,43 @@ def with_disturbance(plant: PlantFMU, disturbance: TableDisturbance | None) -> P
     if disturbance is None:
         return plant
     return DisturbedPlant(plant, disturbance)  # type: ignore[return-value]
+
+
+def unwrapped(plant: PlantFMU) -> tuple[PlantFMU, TableDisturbance | None]:
+    """Return the plant under :func:`with_disturbance`'s wrapper and its disturbance (or None)."""
+    if isinstance(plant, DisturbedPlant):
+        return plant._plant, plant._disturbance
+    return plant, None
+
+
+class RawDisturbance:
+    """tau_d in a raw loop's input buffer, at the times :class:`DisturbedPlant` takes it.
+
+    The controller writes u into :attr:`command`; before each fmi2SetReal the FMU's
+    input buffer is given ``u + tau_d(t)`` (the raw loops' mapping scales nothing):
+    t the doStep's start before a doStep, the last doStep's end (0 at first) at a sample.
+
+    Parameters
+    ----------
+    disturbance : TableDisturbance
+    inputs : ctypes array
+        The plant's input buffer (what fmi2SetReal reads).
+    command : ctypes array
+        A buffer of n doubles for the controller's command.
+    """
+
+    def __init__(
+        self, disturbance: TableDisturbance, inputs: Any, command: Any) -> None:
+        self._at, self._inputs, self.command = disturbance.at, inputs, command
+        self._t = 0.0
+        self.status = 0  # the last fmi2SetReal's, set by the loop
+
+    def write(self) -> None:
+        """Fill the input buffer for the sample's fmi2SetReal."""
+        self._inputs[:] = [a + b for a, b in zip(self.command[:], self._at(self._t), strict=True)]
+
+    def write_step(self, start: float, step: float) -> None:
+        """Fill the input buffer for a doStep from `start` of length `step`."""
+        self._t = start
+        self.write()
+        self._t = start + step

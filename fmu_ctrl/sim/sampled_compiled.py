@@ -29,6 +29,7 @@ from fmu_ctrl.compiled.controller import (
     U_EXCEEDED,
     CompiledController,
     compiler_available,
+    doubles,
     library_path,
 )
 from fmu_ctrl.compiled.known_sign import CompiledKnownSignPID
@@ -65,6 +66,7 @@ from fmu_ctrl.fmu.raw_fmi import (
 )
 from fmu_ctrl.isolation.heartbeat import beat, beats
 from fmu_ctrl.scenario.scenario import Scenario
+from fmu_ctrl.sim.disturbance import RawDisturbance, unwrapped
 from fmu_ctrl.sim.recording import (
     ColumnLayout,
     Recorder,
@@ -143,11 +145,12 @@ def python_only_feature(scenario: Scenario) -> str:
 def table_input_feature(scenario: Scenario) -> str:
     """Return which table input only the Python loops take, or ``""`` (docs/theory.md §12).
 
-    A table reference runs in C too (``npid_table.c``); a disturbance does not: the
-    compiled loops write the FMU's inputs past :mod:`fmu_ctrl.sim.disturbance`.
+    A table reference runs in C too (``npid_table.c``), and so does a disturbance in
+    sampled mode (``npid_loop.c``, :class:`RawDisturbance`); the continuous compiled
+    loop writes the FMU's inputs past :mod:`fmu_ctrl.sim.disturbance`.
     """
-    if scenario.disturbance is not None:
-        return "disturbance table (the compiled loops set the FMU inputs directly)"
+    if scenario.disturbance is not None and scenario.simulation.mode == "continuous":
+        return "disturbance table in continuous mode (the compiled law sets the FMU inputs)"
     return ""
 
 
@@ -224,13 +227,14 @@ class CompiledSampledRun:
         sim, plant = self.scenario.simulation, self.plant
         kind = HELD_INPUT_PLANTS[plant.interface]
         self.stepper = kind(plant, self.h, sim.substeps, sim.rtol, sim.atol)
+        plant, self.disturbance = unwrapped(plant)  # the raw loops add tau_d themselves
         raw = isinstance(plant, CoSimulationPlant) and raw_calls_apply(plant)
         estimated = self.scenario.plant.velocity_estimator is not None
         measured = plant.has_velocities and not estimated
         chunked = raw and (plant.has_velocities or estimated) and not os.environ.get(PER_STEP_ENV)
         if chunked and self.recorder.read_extra is None:
-            return self.chunk_loop()
-        return self.raw_loop() if raw and measured else self.general_loop()
+            return self.chunk_loop(plant)
+        return self.raw_loop(plant) if raw and measured else self.general_loop()
 
     def row(self, t: float, q: list[float], qd: list[float], tau: list[float] | None) -> list:
         """Return the results row of the last sample, placed from the layout."""
@@ -242,9 +246,9 @@ class CompiledSampledRun:
         """Return the work counters (none if the plant never started advancing)."""
         return self.stepper.statistics(self.k) if self.stepper is not None else {}
 
-    def chunk_loop(self) -> str:
+    def chunk_loop(self, plant: CoSimulationPlant) -> str:
         """Run the sampled loop in C, a chunk of steps per foreign call (compiled/loop.py)."""
-        scenario, plant, sim, h = self.scenario, self.plant, self.scenario.simulation, self.h
+        scenario, sim, h = self.scenario, self.scenario.simulation, self.h
         handover, estimator = loop_handover(plant), scenario.plant.velocity_estimator
         kind = estimator.kind if estimator is not None else None
         # SampledFilteredDerivative's decay, the same expression (tests hold the two loops equal).
@@ -255,6 +259,11 @@ class CompiledSampledRun:
         qd = loop.qd_estimate if kind else ctypes.byref(handover.y, 8 * scenario.joints)
         self.compiled.read_from(handover.y, qd, handover.y)
         self.compiled.write_to(handover.u)
+        if self.disturbance is not None:  # the controller writes u elsewhere, C adds tau_d
+            command = doubles(scenario.joints)
+            self.compiled.write_to(command)
+            table = self.disturbance
+            loop.set_disturbance(table.times.tolist(), table.values.ravel().tolist(), command)
         layout, limits = self.recorder.layout, sim.limits
         where = (layout.slices["q"].start, layout.slices["u"].start, layout.index("zeta"))
         loop.set_rows(compiled_columns(scenario, plant.has_torques),
@@ -311,7 +320,7 @@ class CompiledSampledRun:
 
     def chunk_ending(self, event: int, loop: ChunkLoop) -> str:
         """Return how the run ends at a C loop's `event` (rows already recorded), or raise."""
-        state, plant = loop.loop, self.plant
+        state, plant = loop.loop, unwrapped(self.plant)[0]
         if event == FINISHED:
             return ""
         if event == STOPPED and self.stopped is not None:
@@ -330,9 +339,9 @@ class CompiledSampledRun:
         raise SimulationError(f"the compiled loop stopped at t = {state.t:g} with event {event}, "
                               "which the recorder does not confirm")  # fmt: skip
 
-    def raw_loop(self) -> str:
+    def raw_loop(self, plant: CoSimulationPlant) -> str:
         """Run the sampled loop over raw FMI calls on the plant's own buffers."""
-        scenario, plant, recorder = self.scenario, self.plant, self.recorder
+        scenario, recorder = self.scenario, self.recorder
         compiled = self.compiled
         sim, h, n = scenario.simulation, self.h, scenario.joints
         total, record_every = round(sim.stop_time / h), round(sim.output_interval / h)
@@ -342,7 +351,8 @@ class CompiledSampledRun:
         vr_y, n_y, y, vr_u, n_u, u = calls.vr_y, calls.n_y, calls.y, calls.vr_u, calls.n_u, calls.u
         velocities = ctypes.cast(ctypes.byref(y, 8 * n), ctypes.POINTER(ctypes.c_double))
         compiled.read_from(y, velocities, y)
-        compiled.write_to(u)
+        feed = self.raw_disturbance(u)
+        compiled.write_to(u if feed is None else feed.command)
         sample, pointer = compiled.sampler()
         step = h / sim.substeps
         starts = [j * step for j in range(sim.substeps)]  # doStep offsets within a period
@@ -360,6 +370,8 @@ class CompiledSampledRun:
                 code = sample(pointer, t)
                 if code == NONFINITE_MEASUREMENT:
                     refuse_non_finite(y[:], plant.measured_names, "output", plant.path.name, t, [])
+                if feed is not None:
+                    feed.write()
                 status = set_real(c, vr_u, n_u, u)
                 # One test on the common path; the rare cases are sorted out inside.
                 if status > LAST_GOOD_STATUS or code or last or k % record_every == 0:
@@ -377,6 +389,8 @@ class CompiledSampledRun:
                     if last:
                         return ""
                 for offset in starts:
+                    if feed is not None and self.disturbed_input(feed, t + offset, step, calls):
+                        raise step_failure(plant, "setting inputs", feed.status, t + offset)
                     status = do_step(c, t + offset, step, 1)
                     beat()  # the watchdog's progress, the wall-time limit (isolation/heartbeat.py)
                     if status > LAST_GOOD_STATUS:
@@ -388,6 +402,19 @@ class CompiledSampledRun:
         finally:
             self.k, self.t = k, t
         return ""
+
+    def raw_disturbance(self, inputs: ctypes.Array) -> RawDisturbance | None:
+        """Return the disturbance feed of the raw loop (None without a disturbance)."""
+        if self.disturbance is None:
+            return None
+        return RawDisturbance(self.disturbance, inputs, doubles(self.scenario.joints))
+
+    @staticmethod
+    def disturbed_input(feed: RawDisturbance, start: float, step: float, calls: object) -> bool:
+        """Hand the FMU u + tau_d(start) before a doStep; return whether fmi2SetReal failed."""
+        feed.write_step(start, step)
+        feed.status = calls.set_real(calls.component, calls.vr_u, calls.n_u, calls.u)
+        return feed.status > LAST_GOOD_STATUS
 
     def general_loop(self) -> str:
         """Run the sampled loop through the plant's methods (any plant, scales, estimators)."""

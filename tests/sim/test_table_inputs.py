@@ -106,11 +106,14 @@ def test_the_c_controller_evaluates_the_table_as_python_does(base):
     assert np.ptp(python.data["qd_d[1]"]) > 0.5  # the reference moved
 
 
-def test_compiled_is_refused_with_a_disturbance(tmp_path):
-    """controller_implementation "compiled" with a disturbance: one line, an InputError."""
-    doc = disturbed(tmp_path, "sampled")
+def test_compiled_is_refused_with_a_disturbance_in_continuous_mode(tmp_path):
+    """"compiled" with a disturbance in continuous mode: one line, an InputError.
+
+    (Sampled mode takes it: tests/sim/test_compiled_disturbance.py.)
+    """
+    doc = disturbed(tmp_path, "continuous")
     doc["simulation"]["controller_implementation"] = "compiled"
-    with pytest.raises(InputError, match="'compiled' has no disturbance table"):
+    with pytest.raises(InputError, match="'compiled' has no disturbance table in continuous"):
         simulate(scenario_from_dict(doc, base_dir=tmp_path))
 
 
