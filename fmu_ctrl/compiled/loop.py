@@ -141,17 +141,19 @@ class ChunkLoop:
         (loop.q_column, loop.u_column, loop.zeta_column, loop.max_abs_q, loop.max_abs_u,
          loop.max_zeta) = limits  # fmt: skip
 
-    def set_disturbance(self, times: list[float], values: list[float], command: ctypes.Array) -> None:
+    def set_disturbance(self, times: list[float], values: list[float]) -> None:
         """Have the loop hand the FMU ``u + tau_d(t)`` (``npid_loop.h``, the disturbance fields).
+
+        The controller then writes u into a buffer of its own, and C writes u + tau_d
+        into the plant's input buffer before each fmi2SetReal.
 
         Parameters
         ----------
         times, values : list of float
             The table's k times and its k x n values row by row (TableDisturbance's).
-        command : ctypes array
-            Where the controller now writes u; the plant's input buffer gets u + tau_d.
         """
-        loop = self.loop
+        loop, command = self.loop, doubles(self._compiled.joints)
+        self._compiled.write_to(command)
         self._disturbance = (doubles(times), doubles(values), command)  # C points into them
         loop.disturbance_times, loop.disturbance_values = self._disturbance[:2]
         loop.u_plant, loop.u = loop.u, ctypes.cast(command, Doubles)

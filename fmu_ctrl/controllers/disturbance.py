@@ -66,6 +66,10 @@ class TableDisturbance:
         w = (t - t0) / (t1 - t0)  # t0 < t1: a repeated time is never the interval's left end
         return [a + w * (b - a) for a, b in zip(rows[j - 1], rows[j], strict=True)]
 
+    def flat(self) -> tuple[list[float], list[float]]:
+        """Return the times and the values row by row, as the loop in C takes them."""
+        return self.times.tolist(), self.values.ravel().tolist()
+
     def values_at(self, t: NDArray[np.float64]) -> NDArray[np.float64]:
         """Return tau_d at many times, shape (len(t), n)."""
         return np.array([self.at(float(s)) for s in np.asarray(t, dtype=float)])

@@ -23,6 +23,7 @@ in C; their mapping scales nothing, so the FMU input is ``u + tau_d(t)``.
 from collections.abc import Sequence
 from typing import Any
 
+from fmu_ctrl.compiled.controller import doubles
 from fmu_ctrl.controllers.disturbance import TableDisturbance
 from fmu_ctrl.fmu.plant import PlantFMU
 
@@ -108,24 +109,42 @@ class RawDisturbance:
     Parameters
     ----------
     disturbance : TableDisturbance
-    inputs : ctypes array
-        The plant's input buffer (what fmi2SetReal reads).
-    command : ctypes array
-        A buffer of n doubles for the controller's command.
+    calls : RawCalls
+        The plant's raw calls and buffers (:func:`fmu_ctrl.fmu.raw_fmi.raw_calls`).
     """
 
-    def __init__(
-        self, disturbance: TableDisturbance, inputs: Any, command: Any) -> None:
-        self._at, self._inputs, self.command = disturbance.at, inputs, command
+    def __init__(self, disturbance: TableDisturbance, calls: Any) -> None:
+        self._at, self._calls = disturbance.at, calls
+        self.command = doubles(disturbance.joints)
         self._t = 0.0
-        self.status = 0  # the last fmi2SetReal's, set by the loop
+        self.status = 0  # the last fmi2SetReal's
 
     def write(self) -> None:
-        """Fill the input buffer for the sample's fmi2SetReal."""
-        self._inputs[:] = [a + b for a, b in zip(self.command[:], self._at(self._t), strict=True)]
+        """Fill the input buffer for the sample's fmi2SetReal (the loop makes the call)."""
+        tau = self._at(self._t)
+        self._calls.u[:] = [a + b for a, b in zip(self.command[:], tau, strict=True)]
 
-    def write_step(self, start: float, step: float) -> None:
-        """Fill the input buffer for a doStep from `start` of length `step`."""
+    def write_step(self, start: float, step: float) -> int:
+        """Hand the FMU u + tau_d(start) before a doStep of length `step`; return the status."""
+        calls = self._calls
         self._t = start
         self.write()
         self._t = start + step
+        self.status = calls.set_real(calls.component, calls.vr_u, calls.n_u, calls.u)
+        return self.status
+
+
+def raw_disturbance(
+    disturbance: TableDisturbance | None, calls: Any, compiled: Any
+) -> RawDisturbance | None:
+    """Point the compiled controller's command at the raw loop's inputs; return the feed.
+
+    Without a disturbance the controller writes u straight into the FMU's input buffer
+    and None is returned; with one it writes into the feed's :attr:`RawDisturbance.command`.
+    """
+    if disturbance is None:
+        compiled.write_to(calls.u)
+        return None
+    feed = RawDisturbance(disturbance, calls)
+    compiled.write_to(feed.command)
+    return feed

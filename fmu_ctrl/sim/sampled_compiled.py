@@ -29,7 +29,6 @@ from fmu_ctrl.compiled.controller import (
     U_EXCEEDED,
     CompiledController,
     compiler_available,
-    doubles,
     library_path,
 )
 from fmu_ctrl.compiled.known_sign import CompiledKnownSignPID
@@ -66,7 +65,7 @@ from fmu_ctrl.fmu.raw_fmi import (
 )
 from fmu_ctrl.isolation.heartbeat import beat, beats
 from fmu_ctrl.scenario.scenario import Scenario
-from fmu_ctrl.sim.disturbance import RawDisturbance, unwrapped
+from fmu_ctrl.sim.disturbance import raw_disturbance, unwrapped
 from fmu_ctrl.sim.recording import (
     ColumnLayout,
     Recorder,
@@ -259,11 +258,8 @@ class CompiledSampledRun:
         qd = loop.qd_estimate if kind else ctypes.byref(handover.y, 8 * scenario.joints)
         self.compiled.read_from(handover.y, qd, handover.y)
         self.compiled.write_to(handover.u)
-        if self.disturbance is not None:  # the controller writes u elsewhere, C adds tau_d
-            command = doubles(scenario.joints)
-            self.compiled.write_to(command)
-            table = self.disturbance
-            loop.set_disturbance(table.times.tolist(), table.values.ravel().tolist(), command)
+        if self.disturbance is not None:  # C adds tau_d (npid_loop.c)
+            loop.set_disturbance(*self.disturbance.flat())
         layout, limits = self.recorder.layout, sim.limits
         where = (layout.slices["q"].start, layout.slices["u"].start, layout.index("zeta"))
         loop.set_rows(compiled_columns(scenario, plant.has_torques),
@@ -341,8 +337,7 @@ class CompiledSampledRun:
 
     def raw_loop(self, plant: CoSimulationPlant) -> str:
         """Run the sampled loop over raw FMI calls on the plant's own buffers."""
-        scenario, recorder = self.scenario, self.recorder
-        compiled = self.compiled
+        scenario, recorder, compiled = self.scenario, self.recorder, self.compiled
         sim, h, n = scenario.simulation, self.h, scenario.joints
         total, record_every = round(sim.stop_time / h), round(sim.output_interval / h)
         calls = raw_calls(plant)
@@ -351,13 +346,11 @@ class CompiledSampledRun:
         vr_y, n_y, y, vr_u, n_u, u = calls.vr_y, calls.n_y, calls.y, calls.vr_u, calls.n_u, calls.u
         velocities = ctypes.cast(ctypes.byref(y, 8 * n), ctypes.POINTER(ctypes.c_double))
         compiled.read_from(y, velocities, y)
-        feed = self.raw_disturbance(u)
-        compiled.write_to(u if feed is None else feed.command)
+        feed = raw_disturbance(self.disturbance, calls, compiled)  # None: u straight to the FMU
         sample, pointer = compiled.sampler()
         step = h / sim.substeps
         starts = [j * step for j in range(sim.substeps)]  # doStep offsets within a period
-        tau_offset = 2 * n
-        k, t = 0, 0.0
+        k, t, tau_offset = 0, 0.0, 2 * n
         try:
             for k in range(total + 1):
                 t = k * h
@@ -389,7 +382,7 @@ class CompiledSampledRun:
                     if last:
                         return ""
                 for offset in starts:
-                    if feed is not None and self.disturbed_input(feed, t + offset, step, calls):
+                    if feed is not None and feed.write_step(t + offset, step) > LAST_GOOD_STATUS:
                         raise step_failure(plant, "setting inputs", feed.status, t + offset)
                     status = do_step(c, t + offset, step, 1)
                     beat()  # the watchdog's progress, the wall-time limit (isolation/heartbeat.py)
@@ -402,19 +395,6 @@ class CompiledSampledRun:
         finally:
             self.k, self.t = k, t
         return ""
-
-    def raw_disturbance(self, inputs: ctypes.Array) -> RawDisturbance | None:
-        """Return the disturbance feed of the raw loop (None without a disturbance)."""
-        if self.disturbance is None:
-            return None
-        return RawDisturbance(self.disturbance, inputs, doubles(self.scenario.joints))
-
-    @staticmethod
-    def disturbed_input(feed: RawDisturbance, start: float, step: float, calls: object) -> bool:
-        """Hand the FMU u + tau_d(start) before a doStep; return whether fmi2SetReal failed."""
-        feed.write_step(start, step)
-        feed.status = calls.set_real(calls.component, calls.vr_u, calls.n_u, calls.u)
-        return feed.status > LAST_GOOD_STATUS
 
     def general_loop(self) -> str:
         """Run the sampled loop through the plant's methods (any plant, scales, estimators)."""

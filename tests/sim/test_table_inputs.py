@@ -107,7 +107,7 @@ def test_the_c_controller_evaluates_the_table_as_python_does(base):
 
 
 def test_compiled_is_refused_with_a_disturbance_in_continuous_mode(tmp_path):
-    """"compiled" with a disturbance in continuous mode: one line, an InputError.
+    """ "compiled" with a disturbance in continuous mode: one line, an InputError.
 
     (Sampled mode takes it: tests/sim/test_compiled_disturbance.py.)
     """
