@@ -15,7 +15,6 @@ from helpers.table_inputs import disturbed
 
 from fmu_ctrl.compiled.controller import compiler_available
 from fmu_ctrl.scenario.scenario import scenario_from_dict
-from fmu_ctrl.sim import sampled_compiled
 from fmu_ctrl.sim.master import simulate
 from fmu_ctrl.sim.sampled_compiled import PER_STEP_ENV, CompiledSampledRun
 
@@ -106,8 +105,8 @@ def test_compiled_paths_add_the_disturbance_after_the_scale(
 
 
 def test_continuous_mode_keeps_the_python_loop_with_a_disturbance(tmp_path):
-    """Continuous mode: auto runs the Python loop, compiled is refused in one line."""
+    """Continuous mode: auto runs the Python loop (the compiled law has no tau_d hook)."""
     doc = disturbed(tmp_path, "continuous")
-    assert "continuous" in sampled_compiled.table_input_feature(
-        scenario_from_dict(doc, base_dir=tmp_path)
-    )
+    doc["simulation"]["stop_time"] = 0.2
+    result = run(doc, tmp_path, "auto")
+    assert result.status == "ok" and result.controller_implementation == "python"
