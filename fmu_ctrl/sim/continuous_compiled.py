@@ -46,6 +46,7 @@ from fmu_ctrl.fmu.raw_fmi import LAST_GOOD_STATUS, raw_calls_apply, raw_model_ex
 from fmu_ctrl.isolation.heartbeat import beat
 from fmu_ctrl.scenario.scenario import Scenario
 from fmu_ctrl.sim.continuous import ClosedLoop
+from fmu_ctrl.sim.disturbance import unwrapped
 from fmu_ctrl.sim.recording import ColumnLayout
 from fmu_ctrl.sim.sampled_compiled import compiled_controller_chosen
 
@@ -61,6 +62,7 @@ def compiled_loop_applies(plant: PlantFMU, controller: object, filtered: bool) -
     filtered : bool
         Whether velocities come from a filter rather than the plant.
     """
+    plant = unwrapped(plant)[0]  # a disturbance: the loop adds tau_d itself
     return (
         isinstance(plant, ModelExchangePlant)
         and raw_calls_apply(plant)
@@ -106,6 +108,10 @@ class CompiledClosedLoop(ClosedLoop):
         self._p_dx = ctypes.cast(dy_at, Doubles)
         self._p_dxi = c_void_p(dy_at + 8 * self.nx)
         parameters, self._arrays = npid_parameters(controller, reference)
+        # With a disturbance the law writes u into a buffer of its own: the FMU gets u + tau_d(t).
+        self._disturbance = unwrapped(plant)[1]
+        self._command = doubles(n) if self._disturbance is not None else raw.u
+        self._t_point = 0.0
         self.terms = doubles(terms_size(n))
         self._scratch = doubles(scratch_size(n, controller.rbf.nodes))
         names = ColumnLayout(n, plant.has_torques).names
@@ -113,7 +119,7 @@ class CompiledClosedLoop(ClosedLoop):
         y = raw.y
         self._law_args = NpidLaw(
             parameters, ctypes.cast(y, Doubles), ctypes.cast(byref(y, 8 * n), Doubles),
-            ctypes.cast(y, Doubles), len(y), ctypes.cast(raw.u, Doubles), self.terms,
+            ctypes.cast(y, Doubles), len(y), ctypes.cast(self._command, Doubles), self.terms,
             self._scratch,
         )  # fmt: skip
         self._law_pointer = byref(self._law_args)
@@ -128,6 +134,7 @@ class CompiledClosedLoop(ClosedLoop):
     def _set_point(self, t: float) -> None:
         """Hand the FMU the time t and the plant states already copied into the state buffer."""
         raw, c = self.raw, self.raw.component
+        self._t_point = t  # tau_d's time, as DisturbedPlant.evaluate_outputs takes it
         self._check(raw.set_time(c, t), "evaluating outputs", "fmi2SetTime")
         self._check(raw.set_states(c, self._p_x, raw.n_x), "evaluating outputs",
                     "fmi2SetContinuousStates")  # fmt: skip
@@ -152,6 +159,9 @@ class CompiledClosedLoop(ClosedLoop):
         """Hand the FMU the command the law wrote into its input buffer."""
         raw = self.raw
         beat()
+        if self._disturbance is not None:  # after the (unit) scale, as PlantFMU._put_inputs
+            tau = self._disturbance.at(self._t_point)
+            raw.u[:] = [a + b for a, b in zip(self._command[:], tau, strict=True)]
         self._check(raw.set_real(raw.component, raw.vr_u, raw.n_u, raw.u),
                     "evaluating derivatives", "fmi2SetReal")  # fmt: skip
 
@@ -177,7 +187,7 @@ class CompiledClosedLoop(ClosedLoop):
     def command_and_blocks(self, t: float, y: np.ndarray) -> tuple[list[float], ControllerJacobian]:
         """Return u at (t, y) and the controller's partial derivatives there, both from C."""
         self._evaluate_law(t, y)
-        u = self.raw.u[:]
+        u = self._command[:]
         self._law_jacobian(self._law_pointer, t, self._p_xi, self._p_jac)
         return u, controller_blocks(self._jac, self.n)
 
@@ -185,7 +195,7 @@ class CompiledClosedLoop(ClosedLoop):
         """Return the FMU's [q, q_dot] and dx/dt at (t, x) under u, over the raw calls."""
         raw = self.raw
         self._y[: self.nx] = x
-        raw.u[:] = u
+        self._command[:] = u
         self._set_point(t)
         self._read_outputs("evaluating outputs")
         measured = np.array(raw.y[: 2 * self.n])

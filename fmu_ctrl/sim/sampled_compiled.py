@@ -138,19 +138,7 @@ def python_only_feature(scenario: Scenario) -> str:
         return f"baseline controller ({kind})"
     if scenario.plant.measurement_noise is not None:
         return "measurement noise (plant.measurement_noise)"
-    return table_input_feature(scenario)
-
-
-def table_input_feature(scenario: Scenario) -> str:
-    """Return which table input only the Python loops take, or ``""`` (docs/theory.md §12).
-
-    A table reference runs in C too (``npid_table.c``), and so does a disturbance in
-    sampled mode (``npid_loop.c``, :class:`RawDisturbance`); the continuous compiled
-    loop writes the FMU's inputs past :mod:`fmu_ctrl.sim.disturbance`.
-    """
-    if scenario.disturbance is not None and scenario.simulation.mode == "continuous":
-        return "disturbance table in continuous mode (the compiled law sets the FMU inputs)"
-    return ""
+    return ""  # a table reference and a disturbance run in C too (docs/theory.md §12)
 
 
 def violation(code: int, scenario: Scenario) -> str:

@@ -1,10 +1,11 @@
-"""A disturbance table on the compiled sampled paths: the same results.csv as the Python loop.
+"""A disturbance table on the compiled paths: the same results.csv as the Python loop.
 
-The loop in C (``npid_loop.c``), the per-step raw loop and the per-step loop through the
-plant's methods each hand the FMU ``scale * u + tau_d(t)`` at the times the Python loop
-does (tau_d at each doStep's start), with the same arithmetic: every column of
-results.csv equal to 1e-12 (in fact bit for bit).  The loop each case runs is checked,
-so a path that silently fell back to another would fail here.
+The sampled loop in C (``npid_loop.c``), the per-step raw loop, the per-step loop
+through the plant's methods and the continuous compiled loop each hand the FMU
+``scale * u + tau_d(t)`` at the times the Python loop does (tau_d at each doStep's
+start, at each right-hand side's time), with the same arithmetic: every column of
+results.csv equal to 1e-12 (0.0 measured).  The loop each sampled case runs is
+checked, so a path that silently fell back to another would fail here.
 """
 
 import copy
@@ -26,6 +27,7 @@ CASES = [  # interface, input scales, per-step env, the loop that must run
     ("co_simulation", UNIT, True, "raw_loop"),
     ("co_simulation", SCALED, False, "general_loop"),
     ("model_exchange", SCALED, False, "general_loop"),
+    ("continuous", UNIT, False, None),  # CompiledClosedLoop (unscaled model exchange)
 ]
 
 
@@ -45,7 +47,10 @@ def loops_run(monkeypatch) -> list[str]:
 
 def scenario_doc(tmp_path, interface: str, scales: tuple[float, float]) -> dict:
     """The disturbed arm (ramp and step in tau_d) with the given input scales."""
-    doc = disturbed(tmp_path, "sampled", interface)
+    if interface == "continuous":
+        doc = disturbed(tmp_path, "continuous")
+    else:
+        doc = disturbed(tmp_path, "sampled", interface)
     doc["plant"]["inputs"] = [{"name": f"u[{i + 1}]", "scale": s} for i, s in enumerate(scales)]
     return doc
 
@@ -68,7 +73,7 @@ def test_compiled_paths_equal_the_python_loop_with_a_disturbance(
         monkeypatch.setenv(PER_STEP_ENV, "1")
     ran = loops_run(monkeypatch)
     compiled = run(doc, tmp_path, "auto")  # auto takes the compiled path with a disturbance
-    assert ran == [loop]
+    assert ran == ([loop] if loop else [])
     assert compiled.controller_implementation == "compiled" and compiled.status == "ok"
     assert python.status == "ok"
     names = python.data.dtype.names
@@ -96,7 +101,7 @@ def test_compiled_paths_add_the_disturbance_after_the_scale(
     scenario = scenario_from_dict(doc, base_dir=tmp_path)
     ran = loops_run(monkeypatch)
     result = run(doc, tmp_path, "compiled")
-    assert ran == [loop] and result.controller_implementation == "compiled"
+    assert ran == ([loop] if loop else []) and result.controller_implementation == "compiled"
     tau_d = scenario.disturbance.values_at(result.data["time"])
     for i, scale in enumerate(scales):
         u, tau = result.data[f"u[{i + 1}]"], result.data[f"tau[{i + 1}]"]
@@ -104,9 +109,9 @@ def test_compiled_paths_add_the_disturbance_after_the_scale(
         assert np.max(np.abs(tau - scale * u)) > 0.9
 
 
-def test_continuous_mode_keeps_the_python_loop_with_a_disturbance(tmp_path):
-    """Continuous mode: auto runs the Python loop (the compiled law has no tau_d hook)."""
+def test_a_scaled_continuous_run_with_a_disturbance_takes_the_python_loop(tmp_path):
+    """Continuous mode, scales 2 and 0.5: the Python loop (the compiled one is unscaled only)."""
     doc = disturbed(tmp_path, "continuous")
     doc["simulation"]["stop_time"] = 0.2
-    result = run(doc, tmp_path, "auto")
+    result = run(doc, tmp_path, "compiled")  # not refused: the run says which loop ran
     assert result.status == "ok" and result.controller_implementation == "python"

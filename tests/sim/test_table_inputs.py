@@ -106,17 +106,6 @@ def test_the_c_controller_evaluates_the_table_as_python_does(base):
     assert np.ptp(python.data["qd_d[1]"]) > 0.5  # the reference moved
 
 
-def test_compiled_is_refused_with_a_disturbance_in_continuous_mode(tmp_path):
-    """ "compiled" with a disturbance in continuous mode: one line, an InputError.
-
-    (Sampled mode takes it: tests/sim/test_compiled_disturbance.py.)
-    """
-    doc = disturbed(tmp_path, "continuous")
-    doc["simulation"]["controller_implementation"] = "compiled"
-    with pytest.raises(InputError, match="'compiled' has no disturbance table in continuous"):
-        simulate(scenario_from_dict(doc, base_dir=tmp_path))
-
-
 def test_the_user_example_runs(tmp_path):
     """scenarios/table_reference.json, shortened: it validates and runs ok from the CLI."""
     out = tmp_path / "out"
