@@ -15,7 +15,7 @@ from fmu_ctrl.cli.arguments import (
 )
 from fmu_ctrl.exceptions import InputError
 from fmu_ctrl.outputs.echo import quote_text
-from fmu_ctrl.sim.status import EXIT_INTERRUPTED, EXIT_OK
+from fmu_ctrl.sim.status import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK
 
 
 def add_parser(commands: Commands) -> None:
@@ -88,8 +88,13 @@ def run(args: argparse.Namespace) -> int:
         from fmu_ctrl.cli.verbose import sweep_lines
 
         print("\n".join(sweep_lines(sweep, facts, cli_overrides(args), written)))
+    kept = f"{len(records)} finished runs kept in {quote_text(str(out))}"
     if progress.interrupted:
-        kept = f"{len(records)} finished runs kept in {quote_text(str(out))}"
         print(f"fmu-ctrl: interrupted: {kept}", file=sys.stderr)
         return EXIT_INTERRUPTED
+    stopped = getattr(executor, "stopped", None)  # a Dask cluster that lost its workers
+    if stopped is not None:
+        print(f"fmu-ctrl: error: {quote_text(stopped)}; {kept} (--resume continues)",
+              file=sys.stderr)  # fmt: skip
+        return EXIT_FAILED
     return EXIT_OK

@@ -12,6 +12,7 @@ from collections.abc import Sequence
 from dataclasses import replace
 from typing import Any
 
+from fmu_ctrl.exceptions import SimulationError
 from fmu_ctrl.sweep.file import Sweep
 from fmu_ctrl.sweep.run import run_tasks
 from fmu_ctrl.sweep.worker import UNFINISHED
@@ -45,6 +46,8 @@ def group_rows(
     ------
     KeyboardInterrupt
         On Ctrl-C (or a run the worker reports interrupted), after cancelling the rest.
+    SimulationError
+        A Dask cluster that lost its workers (or went quiet) with runs left.
     """
     tasks, place = [], {}
     for key, sweep in groups:
@@ -60,6 +63,8 @@ def group_rows(
                 raise KeyboardInterrupt
             key, index = place[outcome.run_id]
             rows[key][index] = outcome.row
+        if getattr(executor, "stopped", None) is not None:  # a Dask cluster lost its workers
+            raise SimulationError(executor.stopped)
     except KeyboardInterrupt:
         executor.cancel()
         raise
