@@ -19,6 +19,7 @@ Dask: :class:`fmu_ctrl.sweep.dask_cluster.DaskExecutor`.
 
 import contextlib
 import multiprocessing
+import multiprocessing.util
 import os
 import tempfile
 from collections.abc import Iterator
@@ -26,6 +27,8 @@ from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wai
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import replace
 
+from fmu_ctrl.exceptions import InputError
+from fmu_ctrl.outputs.echo import quote_text
 from fmu_ctrl.process.interrupts import private_temp_root
 from fmu_ctrl.process.parent_death import die_with_parent, has_ended
 from fmu_ctrl.sweep.worker import RunOutcome, RunTask, one_line, run_task
@@ -69,6 +72,45 @@ def tether_to_parent(client: int, temp_root: str | None = None) -> None:
         tempfile.tempdir = os.environ["TMPDIR"] = temp_root
 
 
+#: Longest path of a Unix socket (``sun_path`` less its NUL: 107 on Linux, 103 on macOS).
+SOCKET_PATH_MAX = 103
+#: What multiprocessing adds to its folder's parent for the forkserver's socket:
+#: ``/pymp-XXXXXXXX/listener-XXXXXXXX``.
+SOCKET_NAME_LENGTH = len("/pymp-XXXXXXXX/listener-XXXXXXXX")
+#: Short parents for that folder when the temporary folder's path is too long.
+SHORT_TEMP_PARENTS = ("/tmp", "/var/tmp", "/dev/shm")  # noqa: S108 - mkdtemp: a 0700 folder
+
+
+def forkserver_socket_folder() -> str:
+    """Return multiprocessing's folder (its forkserver's socket goes there), short enough.
+
+    A long ``$TMPDIR`` made the socket's path too long to bind (``OSError: AF_UNIX
+    path too long``): the folder is then made in the first short parent that
+    takes it (a private ``pymp-*`` folder, removed at exit by multiprocessing).
+
+    Raises
+    ------
+    InputError
+        No short parent takes it, or multiprocessing chose its folder already.
+    """
+    longest = SOCKET_PATH_MAX - SOCKET_NAME_LENGTH
+    if len(os.fsencode(tempfile.gettempdir())) > longest:
+        usable = [p for p in SHORT_TEMP_PARENTS if os.access(p, os.W_OK | os.X_OK)]
+        saved, tempfile.tempdir = tempfile.tempdir, (usable or [None])[0]
+        try:  # made (and kept for the process) now, in that parent
+            multiprocessing.util.get_temp_dir()
+        finally:
+            tempfile.tempdir = saved
+    folder = multiprocessing.util.get_temp_dir()
+    if len(os.fsencode(folder)) + len("/listener-XXXXXXXX") > SOCKET_PATH_MAX:
+        raise InputError(
+            f"TMPDIR={quote_text(tempfile.gettempdir())}: longer than the "
+            f"{longest} bytes a local worker's socket path allows and none of "
+            f"{', '.join(SHORT_TEMP_PARENTS)} is writable: set a shorter TMPDIR"
+        )
+    return folder
+
+
 def worker_context() -> multiprocessing.context.BaseContext:
     """Return the start method of the local workers: a preloaded forkserver, else spawn.
 
@@ -77,6 +119,7 @@ def worker_context() -> multiprocessing.context.BaseContext:
     """
     if "forkserver" not in multiprocessing.get_all_start_methods():
         return multiprocessing.get_context("spawn")
+    forkserver_socket_folder()
     context = multiprocessing.get_context("forkserver")
     context.set_forkserver_preload(WORKER_PRELOAD)  # read when the server first starts
     return context
