@@ -18,6 +18,7 @@ FMU steps is bounded by ``limits.max_fmu_steps`` (``--max-fmu-steps``).
 """
 
 import math
+import sys
 from dataclasses import replace
 
 from fmu_ctrl.controllers.deployment import deployment_column_names
@@ -42,6 +43,12 @@ MIB = 1 << 20
 #: Finest time the run resolves [s]: a shorter stop time, interval or period leaves the
 #: solver stepping in place (5e-324 s spun until the wall-time limit).
 MIN_TIME = 1e-9
+
+#: Largest Nussbaum PID gain (alpha, adaptation_gain, k_delta): 1/eps of a double.  A
+#: gain times an O(1) signal beyond it leaves every O(1) term of the same sum (the
+#: arm's dynamics, the reference) below rounding, so the run no longer integrates the
+#: loop the scenario describes; alpha = 1e200 kept a 1 s run in LSODA past 120 s.
+MAX_GAIN = 1.0 / sys.float_info.epsilon
 
 
 def output_rows(stop_time: float, interval: float) -> float:
@@ -155,10 +162,25 @@ def check_representable(scenario: Scenario) -> None:
             f"{c.rbf_width:g} is too small: 1/width^2 must be a finite number "
             f"(at least {MIN_RBF_WIDTH:g})",
         )  # fmt: skip
+    check_gain_sizes(scenario)
     linked = linked_pair(c)
     reason = linked_gains_overflow(*linked) if linked is not None else ""
     if reason:
         raise ScenarioError(source, "controller.gamma", reason)
+
+
+def check_gain_sizes(scenario: Scenario) -> None:
+    """Refuse a Nussbaum PID gain above :data:`MAX_GAIN`, naming the field."""
+    gains = scenario.controller.gains
+    if gains is None:
+        return
+    for name in ("alpha", "adaptation_gain", "k_delta"):
+        value = getattr(gains, name)
+        if value > MAX_GAIN:
+            raise ScenarioError(
+                scenario.source, f"controller.{name}", f"{value:g} is beyond the largest "
+                f"gain a double-precision run integrates, 1/eps = {MAX_GAIN:.4g}",
+            )  # fmt: skip
 
 
 def linked_pair(controller: ControllerConfig) -> tuple[float, float] | None:
