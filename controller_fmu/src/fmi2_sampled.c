@@ -100,7 +100,7 @@ fmi2Status sampled_step_begin(Instance *inst, fmi2Real current, fmi2Real step, d
     return fmi2OK;
 }
 
-fmi2Status sampled_step_end(Instance *inst, double t, const double *state, int n_state)
+fmi2Status sampled_step_check(Instance *inst, double t, const double *state, int n_state)
 {
     size_t i;
     int k;

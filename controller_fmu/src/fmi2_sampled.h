@@ -35,10 +35,10 @@ fmi2Status sampled_step_begin(Instance *inst, fmi2Real current, fmi2Real step, d
 void sampled_step_end(Instance *inst, double t);
 
 /*
- * The end of fmi2DoStep at sample t: every output and the n_state values of
- * the next state finite.  Finite but extreme inputs can overflow the law
- * (u = NaN): that is fmi2Error with the reason logged, never fmi2OK.
+ * The check before sampled_step_end at sample t: every output and the n_state
+ * values of the next state finite.  Finite but extreme inputs can overflow the
+ * law (u = NaN): that is fmi2Error with the reason logged, never fmi2OK.
  */
-fmi2Status sampled_step_end(Instance *inst, double t, const double *state, int n_state);
+fmi2Status sampled_step_check(Instance *inst, double t, const double *state, int n_state);
 
 #endif /* FMI2_SAMPLED_H */

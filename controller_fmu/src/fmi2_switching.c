@@ -214,7 +214,7 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
         ssw_evaluate(&cd->p, cd->xi, q, qd, terms, cd->dxi);
     }
     npid_advance(N_STATE, h, cd->xi, cd->dxi);
-    status = sampled_step_end(inst, t, cd->xi, N_STATE);
+    status = sampled_step_check(inst, t, cd->xi, N_STATE);
     if (status != fmi2OK) {
         return status;
     }
