@@ -20,9 +20,10 @@ from fmu_ctrl.cli.arguments import (
     read_cli_document,
 )
 from fmu_ctrl.cli.fmi_logging import add_fmi_logging_flags, fmi_logging_to
-from fmu_ctrl.cli.run_report import print_run_summary, progress_bar
+from fmu_ctrl.cli.run_report import print_run_summary
 from fmu_ctrl.exceptions import InputError
 from fmu_ctrl.outputs.echo import quote_text
+from fmu_ctrl.outputs.progress import TimeBar
 from fmu_ctrl.sim.status import EXIT_FAILED, EXIT_INTERRUPTED, RunStatus
 
 if TYPE_CHECKING:
@@ -105,11 +106,13 @@ def run_and_write(
     figures: "FigureWorker | None",
 ) -> int:
     """Run the checked scenario and write its results; return the exit status."""
-    from fmu_ctrl.outputs.directory import FIXED_NAMES, OutputDirectory
+    from fmu_ctrl.outputs.directory import OutputDirectory
+    from fmu_ctrl.outputs.write import output_file_names
 
     with run_function(args, scenario) as run:
         with OutputDirectory(args.out or scenario.output.directory) as directory:
-            directory.refuse_foreign(FIXED_NAMES)  # the user's own results.csv is never replaced
+            # The user's own results.csv or positions.png is never replaced.
+            directory.refuse_foreign(output_file_names(scenario))
             result = run_watched(run, scenario, signals, args.quiet)
             talk = {"verbose": args.verbose, "overrides": cli_overrides(args)}
             return write_and_report(result, scenario, directory, signals, args.quiet, figures,
@@ -125,7 +128,7 @@ def run_watched(
     rows: list[list[float]] = []
     started = time.perf_counter()
     try:
-        with progress_bar(scenario.simulation.stop_time, quiet) as progress:
+        with TimeBar(scenario.simulation.stop_time, quiet) as progress:
             with signals.interruptible():
                 return run(scenario, progress, rows.append)
     except KeyboardInterrupt:

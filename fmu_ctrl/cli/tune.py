@@ -47,6 +47,8 @@ def study_executor(args: argparse.Namespace) -> tuple[Any, dict[str, Any]]:
         executor = DaskExecutor(args.dask)
         return executor, {"kind": "dask", "address": args.dask, "workers": executor.workers}
     executor = LocalExecutor(args.workers or os.cpu_count() or 1)
+    # Kept for the whole study: the workers keep the plant FMUs and the controller loaded.
+    executor.__enter__()
     return executor, {"kind": "local", "workers": executor.workers}
 
 
@@ -77,8 +79,7 @@ def run(args: argparse.Namespace) -> int:
                         progress=None if args.quiet else print_progress,
                     )  # fmt: skip
             finally:
-                if args.dask is not None:
-                    executor.close()
+                executor.close()
         review_step = None
         if outcome.best is not None and not outcome.interrupted:
             document = best_document(tune, dict(outcome.best.params))

@@ -18,7 +18,8 @@ mapping, set-up, values in and out, clean-up) is :class:`~fmu_ctrl.fmu.plant_bas
 the FMU's log and failing calls are worded in :mod:`fmu_ctrl.fmu.fmi_log`.
 """
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from contextvars import ContextVar
 from ctypes import POINTER, byref, c_double
 from typing import Any
 
@@ -34,7 +35,13 @@ from fmu_ctrl.fmu.preflight import ResolvedFmu, resolve_fmu
 from fmu_ctrl.isolation.heartbeat import beat
 from fmu_ctrl.scenario.scenario import CO_SIMULATION, MODEL_EXCHANGE, PlantConfig
 
-__all__ = ["CoSimulationPlant", "ModelExchangePlant", "PlantFMU", "open_plant"]
+__all__ = [
+    "PLANT_KIND_CHOOSER",
+    "CoSimulationPlant",
+    "ModelExchangePlant",
+    "PlantFMU",
+    "open_plant",
+]
 
 
 class ModelExchangePlant(PlantFMU):
@@ -254,4 +261,12 @@ def open_plant(
     fmu = fmu if fmu is not None else resolve_fmu(config)
     interface = fmu.identity.interface_for(mode, config.interface)
     kind = ModelExchangePlant if interface == MODEL_EXCHANGE else CoSimulationPlant
-    return kind(fmu, config, joints, load)
+    chooser = PLANT_KIND_CHOOSER.get()  # in a sweep worker: reuse a kept instance, reset
+    return (chooser(kind, fmu) if chooser and load else kind)(fmu, config, joints, load)
+
+
+#: Set by :func:`fmu_ctrl.fmu.warm.reusing_instances` for its block: given the plant class
+#: and the FMU, returns the class :func:`open_plant` instantiates.
+PLANT_KIND_CHOOSER: ContextVar[Callable[[type, ResolvedFmu], type] | None] = ContextVar(
+    "fmu_ctrl_plant_kind_chooser", default=None
+)

@@ -249,6 +249,11 @@ class PlantFMU:
 
     def _instantiate_and_initialize(self, config: PlantConfig) -> None:
         """Instantiate, set parameters, initialise (both interfaces and versions alike)."""
+        self._new_instance()
+        self._initialize(self._parameters)
+
+    def _new_instance(self) -> None:
+        """Load the FMU's library and instantiate it (the instance in ``_fmu`` and ``_c``)."""
         classes = ((FMU2Model, FMU2Slave), (FMU3Model, FMU3Slave))[self.fmi3]
         kind = classes[0] if self.interface == MODEL_EXCHANGE else classes[1]
         platform, suffix = binary_platform(self.description.fmiVersion)
@@ -283,7 +288,11 @@ class PlantFMU:
         self._c = fmu.component
         if debug:  # no category named: all the FMU declares (FMI 2.0 and 3.0 alike)
             self._call(f"{self._fmi}SetDebugLogging", lambda: fmu.setDebugLogging(True, []))
-        for setter, (refs, values) in self._parameters.items():
+
+    def _initialize(self, parameters: dict[str, tuple[list[int], list]]) -> None:
+        """Set the `parameters` (as :meth:`_typed_parameters` groups them) and initialise."""
+        fmu = self._fmu
+        for setter, (refs, values) in parameters.items():
             if refs:
                 self._call(setter, lambda s=setter, r=refs, v=values: getattr(fmu, s)(r, v))
         if self.fmi3:  # FMI 3.0: the experiment is an argument of fmi3EnterInitializationMode

@@ -13,14 +13,17 @@ wraps a plant so that every loop sees tau_d at the time the plant is evaluated:
 - a co-simulation plant: at the start of every doStep (held over a substep, as
   an FMI 2 co-simulation input is).
 
-Everything else is the wrapped plant's.  The compiled loops drive the FMU
-through raw calls on its buffers, past this wrapper: a scenario with a
-disturbance runs the Python loops (``python_only_feature``).
+Everything else is the wrapped plant's.  The compiled sampled loops that
+drive the FMU through raw calls on its buffers (:func:`unwrapped` gives them
+the plant) add tau_d themselves at the same times with the same arithmetic:
+:class:`RawDisturbance` in the per-step raw loop, ``npid_loop.c`` in the loop
+in C; their mapping scales nothing, so the FMU input is ``u + tau_d(t)``.
 """
 
 from collections.abc import Sequence
 from typing import Any
 
+from fmu_ctrl.compiled.controller import doubles
 from fmu_ctrl.controllers.disturbance import TableDisturbance
 from fmu_ctrl.fmu.plant import PlantFMU
 
@@ -87,3 +90,61 @@ def with_disturbance(plant: PlantFMU, disturbance: TableDisturbance | None) -> P
     if disturbance is None:
         return plant
     return DisturbedPlant(plant, disturbance)  # type: ignore[return-value]
+
+
+def unwrapped(plant: PlantFMU) -> tuple[PlantFMU, TableDisturbance | None]:
+    """Return the plant under :func:`with_disturbance`'s wrapper and its disturbance (or None)."""
+    if isinstance(plant, DisturbedPlant):
+        return plant._plant, plant._disturbance
+    return plant, None
+
+
+class RawDisturbance:
+    """tau_d in a raw loop's input buffer, at the times :class:`DisturbedPlant` takes it.
+
+    The controller writes u into :attr:`command`; before each fmi2SetReal the FMU's
+    input buffer is given ``u + tau_d(t)`` (the raw loops' mapping scales nothing):
+    t the doStep's start before a doStep, the last doStep's end (0 at first) at a sample.
+
+    Parameters
+    ----------
+    disturbance : TableDisturbance
+    calls : RawCalls
+        The plant's raw calls and buffers (:func:`fmu_ctrl.fmu.raw_fmi.raw_calls`).
+    """
+
+    def __init__(self, disturbance: TableDisturbance, calls: Any) -> None:
+        self._at, self._calls = disturbance.at, calls
+        self.command = doubles(disturbance.joints)
+        self._t = 0.0
+        self.status = 0  # the last fmi2SetReal's
+
+    def write(self) -> None:
+        """Fill the input buffer for the sample's fmi2SetReal (the loop makes the call)."""
+        tau = self._at(self._t)
+        self._calls.u[:] = [a + b for a, b in zip(self.command[:], tau, strict=True)]
+
+    def write_step(self, start: float, step: float) -> int:
+        """Hand the FMU u + tau_d(start) before a doStep of length `step`; return the status."""
+        calls = self._calls
+        self._t = start
+        self.write()
+        self._t = start + step
+        self.status = calls.set_real(calls.component, calls.vr_u, calls.n_u, calls.u)
+        return self.status
+
+
+def raw_disturbance(
+    disturbance: TableDisturbance | None, calls: Any, compiled: Any
+) -> RawDisturbance | None:
+    """Point the compiled controller's command at the raw loop's inputs; return the feed.
+
+    Without a disturbance the controller writes u straight into the FMU's input buffer
+    and None is returned; with one it writes into the feed's :attr:`RawDisturbance.command`.
+    """
+    if disturbance is None:
+        compiled.write_to(calls.u)
+        return None
+    feed = RawDisturbance(disturbance, calls)
+    compiled.write_to(feed.command)
+    return feed

@@ -22,6 +22,7 @@ from typing import Any
 from fmu_ctrl.exceptions import FmuCtrlWarning, InputError
 from fmu_ctrl.files import file_sha256
 from fmu_ctrl.outputs.directory import OutputDirectory, os_reason
+from fmu_ctrl.outputs.progress import RunsBar
 from fmu_ctrl.outputs.write import atomic_write_bytes
 from fmu_ctrl.scenario.builtin_name import builtin_model_named
 from fmu_ctrl.scenario.scenario import scenario_from_document
@@ -142,23 +143,29 @@ def current(record: dict[str, Any]) -> bool:
     return record.get("status") == "failed" or "tracks" in record
 
 
-def run_tasks(sweep: Sweep, skip: set[str], isolate: bool | None, timeout: float) -> list[RunTask]:
-    """Return the tasks of the runs not finished yet, in sweep order."""
+def run_tasks(
+    sweep: Sweep, skip: set[str], isolate: bool | None, timeout: float, warm: bool = True
+) -> list[RunTask]:
+    """Return the tasks of the runs not finished yet, in sweep order (`warm`: see RunTask)."""
     keep = any(sweep.run_outputs.values())
     tasks = []
     digests: dict[str, str] = {}
     for run in sweep.runs:
         if run.run_id in skip:
             continue
-        fmu = run.document["plant"]["fmu"]
-        sha = None
-        if builtin_model_named(fmu) is None:
-            if fmu not in digests:
-                digests[fmu] = file_sha256(Path(fmu))
-            sha = digests[fmu]
+        sha = fmu_digest(run.document["plant"]["fmu"], digests)
         tasks.append(RunTask(run.run_id, run.document, sha, isolate, timeout, keep,
-                             sweep.tracking_tolerance))  # fmt: skip
+                             sweep.tracking_tolerance, warm))  # fmt: skip
     return tasks
+
+
+def fmu_digest(fmu: str, digests: dict[str, str]) -> str | None:
+    """Return the sha256 of a plant's FMU file (None for a built-in plant), once per path."""
+    if builtin_model_named(fmu) is not None:
+        return None
+    if fmu not in digests:
+        digests[fmu] = file_sha256(Path(fmu))
+    return digests[fmu]
 
 
 def run_sweep(
@@ -169,6 +176,7 @@ def run_sweep(
     isolate: bool | None = None,
     timeout: float = 60.0,
     quiet: bool = False,
+    warm: bool = True,
 ) -> tuple[dict[str, dict[str, Any]], SweepProgress]:
     """Run the sweep's unfinished runs on `executor`, journaling each finished one.
 
@@ -186,6 +194,9 @@ def run_sweep(
         Watchdog timeout of an isolated run [s].
     quiet : bool
         No progress bar.
+    warm : bool
+        Workers reuse a run's FMU instance for the next run of that FMU, reset
+        (:mod:`fmu_ctrl.fmu.warm`); False: every run loads it afresh.
 
     Returns
     -------
@@ -197,11 +208,11 @@ def run_sweep(
     sink, text = open_journal(out / JOURNAL, resume)
     ids = {run.run_id for run in sweep.runs}
     records = read_journal(text, ids) if resume else {}
-    tasks = run_tasks(sweep, set(records), isolate, timeout)
+    tasks = run_tasks(sweep, set(records), isolate, timeout, warm)
     progress = SweepProgress(total=len(sweep.runs), resumed=len(records))
     labels = {run.run_id: run.labels for run in sweep.runs}
     documents = {run.run_id: run.document for run in sweep.runs}
-    with sink, progress_bar(progress, quiet) as bar:
+    with sink, RunsBar(progress.total, progress.resumed, quiet) as bar:
         try:
             for outcome in executor.outcomes(tasks):
                 record = keep_outcome(outcome, labels[outcome.run_id], sink)
@@ -213,7 +224,7 @@ def run_sweep(
                 progress.run_wall_times.append(outcome.wall_time)
                 if outcome.result is not None:
                     write_run_outputs(outcome, documents[outcome.run_id], sweep, out)
-                bar.update(progress)
+                bar.update(progress.failed)
         except KeyboardInterrupt:
             progress.interrupted = True
             executor.cancel()
@@ -285,34 +296,3 @@ def write_sweep_outputs(
         atomic_write_bytes(written[-1], payload)
     out.write_manifest(new)
     return written
-
-
-class progress_bar:  # noqa: N801 - used like a function in a with-statement
-    """A tqdm bar over runs on stderr: done, failed, time left; off when quiet or not a tty."""
-
-    def __init__(self, progress: SweepProgress, quiet: bool) -> None:
-        import sys
-
-        from tqdm import tqdm
-
-        self._bar = tqdm(
-            total=progress.total,
-            initial=progress.resumed,
-            unit="run",
-            desc="sweep",
-            file=sys.stderr,
-            disable=quiet or not sys.stderr.isatty(),
-            bar_format="{desc}: {n}/{total} runs |{bar}| {postfix} [{elapsed}<{remaining}]",
-        )
-        self._bar.set_postfix_str("0 failed")
-
-    def __enter__(self) -> "progress_bar":
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self._bar.close()
-
-    def update(self, progress: SweepProgress) -> None:
-        """Show one more finished run."""
-        self._bar.set_postfix_str(f"{progress.failed} failed", refresh=False)
-        self._bar.update(1)

@@ -106,14 +106,6 @@ def test_the_c_controller_evaluates_the_table_as_python_does(base):
     assert np.ptp(python.data["qd_d[1]"]) > 0.5  # the reference moved
 
 
-def test_compiled_is_refused_with_a_disturbance(tmp_path):
-    """controller_implementation "compiled" with a disturbance: one line, an InputError."""
-    doc = disturbed(tmp_path, "sampled")
-    doc["simulation"]["controller_implementation"] = "compiled"
-    with pytest.raises(InputError, match="'compiled' has no disturbance table"):
-        simulate(scenario_from_dict(doc, base_dir=tmp_path))
-
-
 def test_the_user_example_runs(tmp_path):
     """scenarios/table_reference.json, shortened: it validates and runs ok from the CLI."""
     out = tmp_path / "out"
