@@ -20,7 +20,8 @@ def documented_modules() -> dict[str, set[str]]:
         match = MAP_ROW.match(line)
         if match:
             where = "" if match.group(1) == "top level" else match.group(1).strip("`/")
-            rows.setdefault(where, set()).update(re.findall(r"`([a-z_0-9]+\.py)`", line))
+            named = set(re.findall(r"`([a-z_0-9]+\.py)`", line)) - {"__init__.py"}
+            rows.setdefault(where, set()).update(named)
     return rows
 
 
