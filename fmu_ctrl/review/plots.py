@@ -1,29 +1,14 @@
 """The design review's figures: a pole map and the error filter's step response."""
 
-import io
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
 
-import matplotlib
-
-matplotlib.use("Agg")  # files only: no display, same pixels on every machine
-
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.axes import Axes  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
-
-from fmu_ctrl.review.gain_review import GainReview  # noqa: E402
-from fmu_ctrl.review.stability import PoleLocus  # noqa: E402
+from fmu_ctrl.outputs.pyplot_files import plt, png_bytes
+from fmu_ctrl.review.gain_review import GainReview
+from fmu_ctrl.review.stability import PoleLocus
 
 FIGURE_SIZE = (7.0, 4.0)
-DPI = 110
-
-
-def png_bytes(fig: Figure) -> bytes:
-    """Return a figure as PNG bytes without the software tag, and close it."""
-    buffer = io.BytesIO()
-    fig.savefig(buffer, format="png", dpi=DPI, metadata={"Software": None})
-    plt.close(fig)
-    return buffer.getvalue()
 
 
 def draw_locus(ax: Axes, locus: PoleLocus, label: str) -> None:
