@@ -169,8 +169,10 @@ def run_scenario(
     names, instead of a traceback.
     """
     from fmu_ctrl.isolation.heartbeat import heartbeat
+    from fmu_ctrl.sim.loops import import_loop_modules
     from fmu_ctrl.sim.master import simulate
 
+    import_loop_modules(scenario.simulation.mode)
     try:
         # Only now does the stall clock start: imports are start-up, FMU calls are progress.
         sender.send_bytes(protocol.encode_started())

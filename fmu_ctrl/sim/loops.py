@@ -19,6 +19,7 @@ A new loop is one entry here; every loop takes the same arguments
 (:data:`LoopRunner`) and returns a :class:`~fmu_ctrl.sim.recording.SimulationResult`.
 """
 
+import importlib
 import sys
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any, cast
@@ -109,6 +110,23 @@ def run_sampled_in_c(
     from fmu_ctrl.sim.sampled_compiled import run_sampled_compiled
 
     return run_sampled_compiled(scenario, plant, controller, recorder, progress)
+
+
+#: The modules each mode's loops import when they run (:func:`import_loop_modules`).
+LOOP_MODULES: dict[str, tuple[str, ...]] = {
+    "continuous": ("fmu_ctrl.sim.continuous", "fmu_ctrl.sim.continuous_compiled"),
+    "sampled": ("fmu_ctrl.sim.sampled", "fmu_ctrl.sim.sampled_compiled"),
+}
+
+
+def import_loop_modules(mode: str) -> None:
+    """Import the loop modules of `mode` now rather than when the loop starts.
+
+    An isolation child calls this before its watchdog's stall clock starts, so
+    that importing scipy's solvers on a loaded machine is not taken for a stall.
+    """
+    for name in LOOP_MODULES[mode]:
+        importlib.import_module(name)
 
 
 #: The loops, by (simulation.mode, implementation).

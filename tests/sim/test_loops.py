@@ -39,3 +39,12 @@ def test_a_python_only_feature_is_python_under_auto_and_an_error_under_compiled(
     assert loops.implementation(noisy) == loops.PYTHON
     with pytest.raises(InputError, match="'compiled' has no measurement noise"):
         loops.implementation(with_simulation(noisy, controller_implementation="compiled"))
+
+
+def test_each_modes_loop_modules_are_real_modules() -> None:
+    """The names an isolation child imports before its stall clock starts resolve."""
+    import importlib.util
+
+    assert set(loops.LOOP_MODULES) == {mode for mode, _ in loops.LOOPS}
+    for names in loops.LOOP_MODULES.values():
+        assert all(importlib.util.find_spec(name) is not None for name in names)
