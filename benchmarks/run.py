@@ -120,7 +120,7 @@ def with_nodes(scenario: Scenario, nodes: int) -> Scenario:
 
 
 def integrate(scenario: Scenario) -> tuple[float, tuple[int, list[tuple[float, np.ndarray]]]]:
-    """Integrate the closed loop alone, as run_continuous does but without sampling rows.
+    """Integrate the closed loop alone, as ContinuousRun.run does but without sampling rows.
 
     Returns the seconds it took (FMU loading excluded), the right-hand-side
     evaluations and the (t, y) after every step.

@@ -353,25 +353,11 @@ class ContinuousRun:
         """Return the solver's work counters (none if it never started)."""
         return solver_statistics(self.solver, self.steps) if self.solver is not None else {}
 
-
-def run_continuous(
-    scenario: Scenario,
-    loop: ClosedLoop,
-    recorder: Recorder,
-    progress: Progress | None = None,
-) -> SimulationResult:
-    """Integrate the closed loop with the scenario's solver, sampling on the output grid.
-
-    The parameters are those of :class:`ContinuousRun`.
-
-    Returns
-    -------
-    SimulationResult
-    """
-    run = ContinuousRun(scenario, loop, recorder, progress)
-    result = end_of_run(run, recorder, loop.plant.identity, progress)
-    result.controller_implementation = loop.implementation
-    return result
+    def result(self) -> SimulationResult:
+        """Run to the end; return the result and which implementation ran the law."""
+        result = end_of_run(self, self.recorder, self.loop.plant.identity, self.progress)
+        result.controller_implementation = self.loop.implementation
+        return result
 
 
 def solver_statistics(solver: OdeSolver, steps: int) -> dict[str, int]:

@@ -11,8 +11,8 @@ mode          implementa  loop
 continuous    python      :class:`fmu_ctrl.sim.continuous.ClosedLoop`
 continuous    compiled    :class:`fmu_ctrl.sim.continuous_compiled.CompiledClosedLoop`
                           where it applies (see :func:`closed_loop`)
-sampled       python      :func:`fmu_ctrl.sim.sampled.run_sampled`
-sampled       compiled    :func:`fmu_ctrl.sim.sampled_compiled.run_sampled_compiled`
+sampled       python      :class:`fmu_ctrl.sim.sampled.SampledRun`
+sampled       compiled    :class:`fmu_ctrl.sim.sampled_compiled.CompiledSampledRun`
 ============  ==========  ===================================================
 
 A new loop is one entry here; every loop takes the same arguments
@@ -84,10 +84,10 @@ def continuous_runner(chosen: str) -> LoopRunner:
         scenario: Scenario, plant: PlantFMU, controller: Any, recorder: Recorder,
         progress: Progress | None,
     ) -> SimulationResult:  # fmt: skip
-        from fmu_ctrl.sim.continuous import run_continuous
+        from fmu_ctrl.sim.continuous import ContinuousRun
 
         loop = closed_loop(scenario, plant, controller, chosen)
-        return run_continuous(scenario, loop, recorder, progress)
+        return ContinuousRun(scenario, loop, recorder, progress).result()
 
     return run
 
@@ -97,9 +97,9 @@ def run_sampled_python(
     progress: Progress | None,
 ) -> SimulationResult:  # fmt: skip
     """Run sampled mode with the Python controller (:mod:`fmu_ctrl.sim.sampled`)."""
-    from fmu_ctrl.sim.sampled import run_sampled
+    from fmu_ctrl.sim.sampled import SampledRun
 
-    return run_sampled(scenario, plant, controller, recorder, progress)
+    return SampledRun(scenario, plant, controller, recorder, progress).result()
 
 
 def run_sampled_in_c(
@@ -107,9 +107,9 @@ def run_sampled_in_c(
     progress: Progress | None,
 ) -> SimulationResult:  # fmt: skip
     """Run sampled mode with the compiled controller (:mod:`fmu_ctrl.sim.sampled_compiled`)."""
-    from fmu_ctrl.sim.sampled_compiled import run_sampled_compiled
+    from fmu_ctrl.sim.sampled_compiled import CompiledSampledRun
 
-    return run_sampled_compiled(scenario, plant, controller, recorder, progress)
+    return CompiledSampledRun(scenario, plant, controller, recorder, progress).result()
 
 
 #: The modules each mode's loops import when they run (:func:`import_loop_modules`).

@@ -19,12 +19,18 @@ from scipy.integrate import ode
 from fmu_ctrl.analysis.deployment_setup import deployed_controller
 from fmu_ctrl.controllers.deployment import DeployedController
 from fmu_ctrl.controllers.estimation import BackwardDifference, SampledFilteredDerivative
-from fmu_ctrl.controllers.nussbaum_pid import NussbaumPID
+from fmu_ctrl.controllers.nussbaum_pid import ControlTerms, Floats, NussbaumPID
 from fmu_ctrl.controllers.sign_switching import SignSwitchingPID
 from fmu_ctrl.exceptions import SimulationError
 from fmu_ctrl.fmu.non_finite import refuse_non_finite
 from fmu_ctrl.fmu.plant import CoSimulationPlant, ModelExchangePlant, PlantFMU
-from fmu_ctrl.scenario.scenario import CO_SIMULATION, MODEL_EXCHANGE, Scenario, VelocityEstimator
+from fmu_ctrl.scenario.scenario import (
+    CO_SIMULATION,
+    MODEL_EXCHANGE,
+    Limits,
+    Scenario,
+    VelocityEstimator,
+)
 from fmu_ctrl.sim.recording import (
     Recorder,
     SimulationResult,
@@ -132,6 +138,13 @@ HELD_INPUT_PLANTS: dict[str, type[HeldInputPlant]] = {
 }
 
 
+def due_checkpoint(
+    k: int, started: float, limits: Limits, progress: Progress | None, t: float
+) -> str:
+    """Return why a limit ends the run at sample `k`, or ``""``: checked every CHECK_EVERY."""
+    return checkpoint(started, limits, progress, t) if k % CHECK_EVERY == 0 else ""
+
+
 def sampled_velocity_estimator(
     estimator: VelocityEstimator | None, period: float
 ) -> BackwardDifference | SampledFilteredDerivative | None:
@@ -143,8 +156,10 @@ def sampled_velocity_estimator(
     return SampledFilteredDerivative(estimator.cutoff_hz, period)
 
 
-class SampledRun:
-    """One sampled-mode run: read, compute, hold, advance, every period h.
+class SampledLoop:
+    """What both sampled loops hold (this module's and :mod:`fmu_ctrl.sim.sampled_compiled`'s).
+
+    Each sets up its own part in :meth:`set_up`, called last by the constructor.
 
     Parameters
     ----------
@@ -169,13 +184,33 @@ class SampledRun:
         self.recorder = recorder
         self.progress = progress
         self.h = float(scenario.simulation.period)
-        self.estimator = sampled_velocity_estimator(scenario.plant.velocity_estimator, self.h)
-        noise = scenario.plant.measurement_noise
-        self.noise = noise.source(scenario.joints) if noise is not None else None
         self.started = time.perf_counter()
         self.t = 0.0
         self.k = 0
         self.stepper: HeldInputPlant | None = None
+        self.set_up()
+
+    def set_up(self) -> None:
+        """Set up what the loop itself needs (the constructor's last step)."""
+        raise NotImplementedError  # each loop has its own
+
+    def statistics(self) -> dict[str, int]:
+        """Return the work counters (none if the plant never started advancing)."""
+        return self.stepper.statistics(self.k) if self.stepper is not None else {}
+
+
+class SampledRun(SampledLoop):
+    """One sampled-mode run: read, compute, hold, advance, every period h.
+
+    The parameters are those of :class:`SampledLoop`.
+    """
+
+    def set_up(self) -> None:
+        """Make the velocity estimator and the noise source the scenario asks for."""
+        scenario = self.scenario
+        self.estimator = sampled_velocity_estimator(scenario.plant.velocity_estimator, self.h)
+        noise = scenario.plant.measurement_noise
+        self.noise = noise.source(scenario.joints) if noise is not None else None
         self.law: DeployedController | None = None  # the deployment layer, when on
 
     def measure(self, t: float) -> tuple[list[float], list[float]]:
@@ -213,6 +248,7 @@ class SampledRun:
         if self.estimator is not None:
             self.estimator.reset(np.array(plant.read_outputs()[: self.scenario.joints]))
         switching = isinstance(controller, SignSwitchingPID)
+        row_of, terms = self.deployed_row if law is not None else self.python_row, None
         for k in range(total + 1):
             t = k * h
             self.k, self.t = k, t
@@ -230,19 +266,11 @@ class SampledRun:
                 u, dxi = terms.u.tolist(), terms.state_derivative.tolist()
             else:
                 u, dxi = controller.evaluate(xi, q, qd, q_ref, qd_ref)
-            if delay:  # the command of this sample reaches the plant at the next one
-                applied, held = held, u
-            else:
-                applied = u
+            # With the delay, the command of this sample reaches the plant at the next one.
+            applied, held = (held, u) if delay else (u, held)
             stepper.apply(applied)
-            if record:
-                if law is not None:
-                    row = self.deployed_row(t, q, qd, q_ref, qd_ref, u)
-                else:
-                    row = results_row(t, q_ref, q, qd_ref, qd, terms, plant.read_torques())
-                message = recorder.add(row)
-                if message:
-                    return message
+            if record and (message := recorder.add(row_of(t, q, qd, q_ref, qd_ref, u, terms))):
+                return message
             message = command_violation(u, xi, sim.limits)
             if message or k == total:
                 return message
@@ -251,21 +279,21 @@ class SampledRun:
             else:  # forward Euler, as on a target
                 xi = [a + h * b for a, b in zip(xi, dxi, strict=True)]
             stepper.advance(t)
-            if k % CHECK_EVERY == 0:
-                message = checkpoint(self.started, sim.limits, self.progress, t)
-                if message:
-                    return message
+            if message := due_checkpoint(k, self.started, sim.limits, self.progress, t):
+                return message
         return ""
 
+    def python_row(
+        self, t: float, q: Floats, qd: Floats, q_ref: Floats, qd_ref: Floats, u: Floats,
+        terms: ControlTerms,
+    ) -> list[float]:  # fmt: skip
+        """Return the results row of a step of the law alone (``terms`` hold its ``u``)."""
+        return results_row(t, q_ref, q, qd_ref, qd, terms, self.plant.read_torques())
+
     def deployed_row(
-        self,
-        t: float,
-        q: list[float],
-        qd: list[float],
-        q_ref: list[float],
-        qd_ref: list[float],
-        u: list[float],
-    ) -> list[float]:
+        self, t: float, q: Floats, qd: Floats, q_ref: Floats, qd_ref: Floats, u: Floats,
+        terms: ControlTerms | None = None,
+    ) -> list[float]:  # fmt: skip
         """Return the results row of a deployed step: ``u`` is the applied command."""
         law = self.law
         terms = self.controller.terms(law.xi_used, q, qd, q_ref, qd_ref)
@@ -273,28 +301,8 @@ class SampledRun:
         row = results_row(t, q_ref, q, qd_ref, qd, terms, self.plant.read_torques())
         return row + law.row()
 
-    def statistics(self) -> dict[str, int]:
-        """Return the work counters (none if the plant never started advancing)."""
-        return self.stepper.statistics(self.k) if self.stepper is not None else {}
-
-
-def run_sampled(
-    scenario: Scenario,
-    plant: PlantFMU,
-    controller: NussbaumPID,
-    recorder: Recorder,
-    progress: Progress | None = None,
-) -> SimulationResult:
-    """Run the controller at a fixed period against the plant, zero-order hold on u.
-
-    The parameters are those of :class:`SampledRun`.
-
-    Returns
-    -------
-    SimulationResult
-    """
-    run = SampledRun(scenario, plant, controller, recorder, progress)
-    result = end_of_run(run, recorder, plant.identity, progress)
-    if run.law is not None:
-        result.bounds = run.law.summary()
-    return result
+    def result(self) -> SimulationResult:
+        """Run to the end; return the result, with the deployment layer's bounds if on."""
+        result = end_of_run(self, self.recorder, self.plant.identity, self.progress)
+        result.bounds = self.law.summary() if self.law is not None else None
+        return result

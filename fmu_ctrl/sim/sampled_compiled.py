@@ -52,7 +52,7 @@ from fmu_ctrl.controllers.nussbaum_pid import NussbaumPID
 from fmu_ctrl.controllers.sign_switching import SignSwitchingPID
 from fmu_ctrl.exceptions import SimulationError
 from fmu_ctrl.fmu.non_finite import refuse_non_finite
-from fmu_ctrl.fmu.plant import CoSimulationPlant, PlantFMU
+from fmu_ctrl.fmu.plant import CoSimulationPlant
 from fmu_ctrl.fmu.raw_fmi import (
     LAST_GOOD_STATUS,
     loop_handover,
@@ -65,19 +65,18 @@ from fmu_ctrl.scenario.scenario import Scenario
 from fmu_ctrl.sim.disturbance import raw_disturbance, unwrapped
 from fmu_ctrl.sim.recording import (
     ColumnLayout,
-    Recorder,
     SimulationResult,
     checkpoint,
     end_of_run,
     extra_columns,
 )
 from fmu_ctrl.sim.sampled import (
-    CHECK_EVERY,
     HELD_INPUT_PLANTS,
-    HeldInputPlant,
+    SampledLoop,
+    due_checkpoint,
     sampled_velocity_estimator,
 )
-from fmu_ctrl.sim.status import Progress, limit_message
+from fmu_ctrl.sim.status import limit_message
 
 
 def violation(code: int, scenario: Scenario) -> str:
@@ -100,32 +99,20 @@ def compiled_columns(scenario: Scenario, torques: bool) -> list[str]:
     return names[: len(names) - len(scenario.plant.recorded)]
 
 
-class CompiledSampledRun:
+class CompiledSampledRun(SampledLoop):
     """One sampled-mode run with the compiled controller (see the module docstring).
 
-    Parameters
-    ----------
-    scenario, plant, controller, recorder, progress
-        As for :class:`fmu_ctrl.sim.sampled.SampledRun`.
+    The parameters are those of :class:`fmu_ctrl.sim.sampled.SampledLoop`.
     """
 
-    def __init__(
-        self,
-        scenario: Scenario,
-        plant: PlantFMU,
-        controller: NussbaumPID,
-        recorder: Recorder,
-        progress: Progress | None = None,
-    ) -> None:
-        sim = scenario.simulation
-        self.scenario, self.plant = scenario, plant
-        self.recorder, self.progress = recorder, progress
-        self.h = float(sim.period)
+    def set_up(self) -> None:
+        """Set up the controller in C and where its row's values go."""
+        scenario, plant, sim = self.scenario, self.plant, self.scenario.simulation
         # The deployment layer's bound on K comes from the design review, as for the Python path.
-        law = deployed_controller(scenario, controller)
-        self.compiled = COMPILED_CONTROLLERS[type(controller)](
-            controller, scenario.reference, self.h, sim.limits.max_abs_u, sim.limits.max_zeta,
-            sim.one_sample_delay, law.deployment if law else None,
+        law = deployed_controller(scenario, self.controller)
+        self.compiled = COMPILED_CONTROLLERS[type(self.controller)](
+            self.controller, scenario.reference, self.h, sim.limits.max_abs_u,
+            sim.limits.max_zeta, sim.one_sample_delay, law.deployment if law else None,
             law.gain_bound if law else math.inf,
         )  # fmt: skip
         self.deployed = law is not None
@@ -134,10 +121,7 @@ class CompiledSampledRun:
             compiled_columns(scenario, plant.has_torques), scenario.joints,
             self.compiled.own_columns, plant.has_torques, layer,
         )  # fmt: skip
-        self.started = time.perf_counter()
-        self.t = 0.0
-        self.k = 0
-        self.stepper: HeldInputPlant | None = None
+        self.started = time.perf_counter()  # the clock starts once the C side is set up
         self.stopped: BaseException | None = None  # what the loop in C was stopped by
 
     def run(self) -> str:
@@ -166,9 +150,12 @@ class CompiledSampledRun:
         values = [t, *self.compiled.terms[:], *q, *qd, *(tau or ()), *layer]
         return placed_row(self.positions, values)
 
-    def statistics(self) -> dict[str, int]:
-        """Return the work counters (none if the plant never started advancing)."""
-        return self.stepper.statistics(self.k) if self.stepper is not None else {}
+    def result(self) -> SimulationResult:
+        """Run to the end; return the result, with the bounds of the layer in C if on."""
+        result = end_of_run(self, self.recorder, self.plant.identity, self.progress)
+        result.controller_implementation = "compiled"
+        result.bounds = self.compiled.deployment_summary() if self.deployed else None
+        return result
 
     def chunk_loop(self, plant: CoSimulationPlant) -> str:
         """Run the sampled loop in C, a chunk of steps per foreign call (compiled/loop.py)."""
@@ -313,10 +300,8 @@ class CompiledSampledRun:
                     beat()  # the watchdog's progress, the wall-time limit (isolation/heartbeat.py)
                     if status > LAST_GOOD_STATUS:
                         raise step_failure(plant, "fmi2DoStep", status, t + offset)
-                if k % CHECK_EVERY == 0:
-                    message = checkpoint(self.started, sim.limits, self.progress, t)
-                    if message:
-                        return message
+                if message := due_checkpoint(k, self.started, sim.limits, self.progress, t):
+                    return message
         finally:
             self.k, self.t = k, t
         return ""
@@ -354,10 +339,8 @@ class CompiledSampledRun:
                 if k == total:
                     return ""
                 stepper.advance(t)
-                if k % CHECK_EVERY == 0:
-                    message = checkpoint(self.started, sim.limits, self.progress, t)
-                    if message:
-                        return message
+                if message := due_checkpoint(k, self.started, sim.limits, self.progress, t):
+                    return message
         finally:
             self.k, self.t = k, t
         return ""
@@ -366,26 +349,3 @@ class CompiledSampledRun:
 #: Set (to anything) to run the per-step loops instead of the chunks (to compare them).
 PER_STEP_ENV = "FMU_CTRL_PER_STEP_LOOP"
 FILTERED = "filtered_derivative"
-
-
-def run_sampled_compiled(
-    scenario: Scenario,
-    plant: PlantFMU,
-    controller: NussbaumPID,
-    recorder: Recorder,
-    progress: Progress | None = None,
-) -> SimulationResult:
-    """Run sampled mode with the compiled controller (see the module docstring).
-
-    The parameters are those of :class:`CompiledSampledRun`.
-
-    Returns
-    -------
-    SimulationResult
-    """
-    run = CompiledSampledRun(scenario, plant, controller, recorder, progress)
-    result = end_of_run(run, recorder, plant.identity, progress)
-    result.controller_implementation = "compiled"
-    if run.deployed:
-        result.bounds = run.compiled.deployment_summary()
-    return result
