@@ -264,42 +264,41 @@ fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2Stri
 /* ------------------------- Co-Simulation: input and output derivatives */
 
 /* modelDescription.xml declares canInterpolateInputs="false" and
- * maxOutputDerivativeOrder="0": only empty requests succeed. */
+ * maxOutputDerivativeOrder="0": only empty requests succeed; `why` a longer one fails. */
+static fmi2Status empty_derivative_request(fmi2Component c, const char *fn, unsigned int modes,
+                                           size_t nvr, const char *why)
+{
+    Instance *inst = (Instance *)c;
+
+    if (!admit_cs(inst, fn, modes)) {
+        return fmi2Error;
+    }
+    if (nvr > 0) {
+        return fail(inst, fn, "%s", why);
+    }
+    return fmi2OK;
+}
+
 fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[],
                                        size_t nvr, const fmi2Integer order[],
                                        const fmi2Real value[])
 {
-    Instance *inst = (Instance *)c;
-
     (void)vr;
     (void)order;
     (void)value;
-    if (!admit_cs(inst, "fmi2SetRealInputDerivatives", MODES_INPUT_DERIVATIVES)) {
-        return fmi2Error;
-    }
-    if (nvr > 0) {
-        return fail(inst, "fmi2SetRealInputDerivatives",
-                    "not supported (canInterpolateInputs=\"false\" in modelDescription.xml): "
-                    "inputs are held constant over a step");
-    }
-    return fmi2OK;
+    return empty_derivative_request(c, "fmi2SetRealInputDerivatives", MODES_INPUT_DERIVATIVES,
+                                    nvr, "not supported (canInterpolateInputs=\"false\" in "
+                                    "modelDescription.xml): inputs are held constant over a step");
 }
 
 fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[],
                                         size_t nvr, const fmi2Integer order[],
                                         fmi2Real value[])
 {
-    Instance *inst = (Instance *)c;
-
     (void)vr;
     (void)order;
     (void)value;
-    if (!admit_cs(inst, "fmi2GetRealOutputDerivatives", MODES_OUTPUT_DERIVATIVES)) {
-        return fmi2Error;
-    }
-    if (nvr > 0) {
-        return fail(inst, "fmi2GetRealOutputDerivatives",
-                    "not supported (maxOutputDerivativeOrder=\"0\" in modelDescription.xml)");
-    }
-    return fmi2OK;
+    return empty_derivative_request(c, "fmi2GetRealOutputDerivatives", MODES_OUTPUT_DERIVATIVES,
+                                    nvr, "not supported (maxOutputDerivativeOrder=\"0\" in "
+                                    "modelDescription.xml)");
 }

@@ -175,6 +175,18 @@ int admit_cs(Instance *inst, const char *fn, unsigned int modes)
     return admit_interface(inst, fn, modes, fmi2CoSimulation);
 }
 
+fmi2Status enter_mode(fmi2Component c, const char *fn, AdmitCall admit_call,
+                      unsigned int modes, Mode next)
+{
+    Instance *inst = (Instance *)c;
+
+    if (!admit_call(inst, fn, modes)) {
+        return fmi2Error;
+    }
+    inst->mode = next;
+    return fmi2OK;
+}
+
 /* -------------------------------------------------- model evaluation */
 
 /* Bring outputs and derivatives up to date.  In initialization mode the
@@ -524,14 +536,13 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined,
 
 fmi2Status fmi2EnterInitializationMode(fmi2Component c)
 {
-    Instance *inst = (Instance *)c;
+    const fmi2Status status = enter_mode(c, "fmi2EnterInitializationMode", admit,
+                                         MODE_INSTANTIATED, MODE_INITIALIZATION);
 
-    if (!admit(inst, "fmi2EnterInitializationMode", MODE_INSTANTIATED)) {
-        return fmi2Error;
+    if (status == fmi2OK) {
+        ((Instance *)c)->stale = 1;
     }
-    inst->mode = MODE_INITIALIZATION;
-    inst->stale = 1;
-    return fmi2OK;
+    return status;
 }
 
 fmi2Status fmi2ExitInitializationMode(fmi2Component c)
@@ -566,13 +577,7 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component c)
 
 fmi2Status fmi2Terminate(fmi2Component c)
 {
-    Instance *inst = (Instance *)c;
-
-    if (!admit(inst, "fmi2Terminate", MODES_TERMINATE)) {
-        return fmi2Error;
-    }
-    inst->mode = MODE_TERMINATED;
-    return fmi2OK;
+    return enter_mode(c, "fmi2Terminate", admit, MODES_TERMINATE, MODE_TERMINATED);
 }
 
 fmi2Status fmi2Reset(fmi2Component c)

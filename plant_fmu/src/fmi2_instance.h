@@ -87,6 +87,12 @@ int admit(Instance *inst, const char *fn, unsigned int modes);
 int admit_me(Instance *inst, const char *fn, unsigned int modes);
 int admit_cs(Instance *inst, const char *fn, unsigned int modes);
 
+/* A call that only moves the instance to mode `next`, once `admit_call` (admit,
+ * admit_me or admit_cs) has admitted it in `modes`. */
+typedef int (*AdmitCall)(Instance *inst, const char *fn, unsigned int modes);
+fmi2Status enter_mode(fmi2Component c, const char *fn, AdmitCall admit_call,
+                      unsigned int modes, Mode next);
+
 /* Argument checks. */
 int check_values(Instance *inst, const char *fn, const void *values, size_t n);
 int check_state_count(Instance *inst, const char *fn, const void *array, size_t n,

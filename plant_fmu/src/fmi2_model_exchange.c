@@ -10,13 +10,7 @@
 
 fmi2Status fmi2EnterEventMode(fmi2Component c)
 {
-    Instance *inst = (Instance *)c;
-
-    if (!admit_me(inst, "fmi2EnterEventMode", MODES_SOLVING)) {
-        return fmi2Error;
-    }
-    inst->mode = MODE_EVENT;
-    return fmi2OK;
+    return enter_mode(c, "fmi2EnterEventMode", admit_me, MODES_SOLVING, MODE_EVENT);
 }
 
 fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *eventInfo)
@@ -41,13 +35,8 @@ fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *eventInfo)
 
 fmi2Status fmi2EnterContinuousTimeMode(fmi2Component c)
 {
-    Instance *inst = (Instance *)c;
-
-    if (!admit_me(inst, "fmi2EnterContinuousTimeMode", MODE_EVENT)) {
-        return fmi2Error;
-    }
-    inst->mode = MODE_CONTINUOUS_TIME;
-    return fmi2OK;
+    return enter_mode(c, "fmi2EnterContinuousTimeMode", admit_me, MODE_EVENT,
+                      MODE_CONTINUOUS_TIME);
 }
 
 fmi2Status fmi2CompletedIntegratorStep(fmi2Component c,
@@ -96,20 +85,29 @@ fmi2Status fmi2SetContinuousStates(fmi2Component c, const fmi2Real x[], size_t n
     return fmi2OK;
 }
 
-fmi2Status fmi2GetDerivatives(fmi2Component c, fmi2Real derivatives[], size_t nx)
+/* fmi2GetDerivatives and fmi2GetContinuousStates: admit, check the count (`what` the
+ * values are), refresh the model, then `get` the n_states values into `out`. */
+static fmi2Status get_state_vector(fmi2Component c, const char *fn, fmi2Real out[], size_t nx,
+                                   const char *what,
+                                   void (*get)(const Instance *inst, fmi2Real out[]))
 {
     Instance *inst = (Instance *)c;
 
-    if (!admit_me(inst, "fmi2GetDerivatives", MODES_GET) ||
-        !check_state_count(inst, "fmi2GetDerivatives", derivatives, nx, model_info.n_states,
-                           "derivatives")) {
+    if (!admit_me(inst, fn, MODES_GET) ||
+        !check_state_count(inst, fn, out, nx, model_info.n_states, what)) {
         return fmi2Error;
     }
-    if (refresh(inst, "fmi2GetDerivatives") != fmi2OK) {
+    if (refresh(inst, fn) != fmi2OK) {
         return fmi2Error;
     }
-    get_derivatives(inst, derivatives);
+    get(inst, out);
     return fmi2OK;
+}
+
+fmi2Status fmi2GetDerivatives(fmi2Component c, fmi2Real derivatives[], size_t nx)
+{
+    return get_state_vector(c, "fmi2GetDerivatives", derivatives, nx, "derivatives",
+                            get_derivatives);
 }
 
 fmi2Status fmi2GetEventIndicators(fmi2Component c, fmi2Real eventIndicators[], size_t ni)
@@ -126,18 +124,7 @@ fmi2Status fmi2GetEventIndicators(fmi2Component c, fmi2Real eventIndicators[], s
 
 fmi2Status fmi2GetContinuousStates(fmi2Component c, fmi2Real x[], size_t nx)
 {
-    Instance *inst = (Instance *)c;
-
-    if (!admit_me(inst, "fmi2GetContinuousStates", MODES_GET) ||
-        !check_state_count(inst, "fmi2GetContinuousStates", x, nx, model_info.n_states,
-                           "states")) {
-        return fmi2Error;
-    }
-    if (refresh(inst, "fmi2GetContinuousStates") != fmi2OK) {
-        return fmi2Error;
-    }
-    get_states(inst, x);
-    return fmi2OK;
+    return get_state_vector(c, "fmi2GetContinuousStates", x, nx, "states", get_states);
 }
 
 fmi2Status fmi2GetNominalsOfContinuousStates(fmi2Component c, fmi2Real x_nominal[], size_t nx)
