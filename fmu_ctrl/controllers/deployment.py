@@ -240,12 +240,8 @@ class DeployedController(CommandBounds):
     ----------
     controller : NussbaumPID
         The paper's law.
-    deployment : Deployment
-    period : float
-        Control period h, s.
-    gain_bound : float
-        The bound on K the guard enforces (``math.inf`` for none), e.g. from
-        :func:`enforced_gain_bound`.
+    deployment, period, gain_bound
+        As for :class:`CommandBounds`.
     """
 
     def __init__(

@@ -45,17 +45,7 @@ class TableDisturbance:
         return self.times.tolist(), self.values.tolist()
 
     def at(self, t: float) -> list[float]:
-        """Return tau_d(t), n floats; the end rows' values outside the table.
-
-        Parameters
-        ----------
-        t : float
-            Time in s.
-
-        Returns
-        -------
-        list of float
-        """
+        """Return tau_d at `t` in s, n floats; the end rows' values outside the table."""
         times, rows = self._rows
         j = bisect_right(times, t)  # rows [0, j) are at or before t: the step's later row wins
         if j == 0:

@@ -82,16 +82,9 @@ def controller_jacobian(
     Parameters
     ----------
     controller : NussbaumPID
-    xi : ndarray, shape (state_size,)
-        Controller state [I, psi_hat, zeta].
-    q, qd : ndarray, shape (n,)
-        Measured joint positions and velocities.
-    q_ref, qd_ref : ndarray, shape (n,)
-        Desired joint positions and velocities.
-
-    Returns
-    -------
-    ControllerJacobian
+    xi, q, qd, q_ref, qd_ref : ndarray
+        The state [I, psi_hat, zeta] and the measured and desired q, qd (n each), as for
+        :meth:`NussbaumPID.evaluate`.
     """
     g, rbf = controller.gains, controller.rbf
     n, m = controller.joints, rbf.nodes

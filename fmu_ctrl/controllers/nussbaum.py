@@ -4,7 +4,9 @@ A Nussbaum function N(zeta) swings between arbitrarily large positive and
 negative averages as zeta grows, which is what lets one scalar gain find an
 unknown control direction.  Each entry of :data:`NUSSBAUM_REGISTRY` holds
 one function (of a scalar or an array), its float twin, its slope and its C
-number; scenarios refer to them by name (:data:`NUSSBAUM_FUNCTIONS`).
+number; scenarios refer to them by name (:data:`NUSSBAUM_FUNCTIONS`).  Each array
+form takes the Nussbaum argument zeta (array_like) and returns N(zeta) with its
+shape (:data:`NussbaumFunction`).
 The functions offered, their zeros and growth: docs/theory.md §2.5.
 
 References
@@ -30,52 +32,19 @@ ScalarNussbaum = Callable[[float], float]
 
 
 def zeta2_cos(zeta: ArrayLike) -> NDArray[np.float64] | float:
-    """Return ``zeta**2 * cos(zeta)``, the paper's choice (N(0) = 0).
-
-    Parameters
-    ----------
-    zeta : array_like
-        Nussbaum argument.
-
-    Returns
-    -------
-    float or ndarray
-        N(zeta), with the shape of `zeta`.
-    """
+    """Return ``zeta**2 * cos(zeta)``, the paper's choice (N(0) = 0), shaped as `zeta`."""
     z = np.asarray(zeta, dtype=float)
     return z * z * np.cos(z)
 
 
 def exp_cos(zeta: ArrayLike) -> NDArray[np.float64] | float:
-    """Return ``exp(zeta**2 / 2) * (zeta**2 + 2) * sin(zeta)``, a faster-growing classic.
-
-    Parameters
-    ----------
-    zeta : array_like
-        Nussbaum argument.
-
-    Returns
-    -------
-    float or ndarray
-        N(zeta), with the shape of `zeta`.
-    """
+    """Return ``exp(zeta**2 / 2) * (zeta**2 + 2) * sin(zeta)``, a faster-growing classic."""
     z = np.asarray(zeta, dtype=float)
     return np.exp(0.5 * z * z) * (z * z + 2.0) * np.sin(z)
 
 
 def zeta_cos_sqrt(zeta: ArrayLike) -> NDArray[np.float64] | float:
-    """Return ``zeta * cos(sqrt(|zeta|))``, a slowly switching Nussbaum function.
-
-    Parameters
-    ----------
-    zeta : array_like
-        Nussbaum argument.
-
-    Returns
-    -------
-    float or ndarray
-        N(zeta), with the shape of `zeta`.
-    """
+    """Return ``zeta * cos(sqrt(|zeta|))``, a slowly switching Nussbaum function."""
     z = np.asarray(zeta, dtype=float)
     return z * np.cos(np.sqrt(np.abs(z)))
 

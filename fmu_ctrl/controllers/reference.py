@@ -40,18 +40,7 @@ class SinusoidReference:
     def evaluate(
         self, t: float
     ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-        """Return q_d, dq_d/dt and d2q_d/dt2 at one time.
-
-        Parameters
-        ----------
-        t : float
-            Time in s.
-
-        Returns
-        -------
-        tuple of ndarray, each shape (n,)
-            Position, velocity and acceleration references.
-        """
+        """Return the references q_d, dq_d/dt and d2q_d/dt2 (shape (n,) each) at `t` in s."""
         w = self.angular_frequency
         arg = w * t + self.phase
         c, s = np.cos(arg), np.sin(arg)
@@ -66,21 +55,11 @@ class SinusoidReference:
         return tuple((wi, pi, oi, ai, -ai * wi) for ai, wi, pi, oi in zip(a, w, p, o, strict=True))
 
     def evaluate_floats(self, t: float) -> tuple[list[float], list[float]]:
-        """Return q_d and dq_d/dt at one time as lists: the hot path of the master.
+        """Return q_d and dq_d/dt at `t` in s as lists of n floats: the hot path of the master.
 
         The same operations as :meth:`evaluate`, on Python floats, without the
         acceleration; math's and numpy's cos and sin agree to the last bit or
         nearly (the tests hold the two forms to 1e-15).
-
-        Parameters
-        ----------
-        t : float
-            Time in s.
-
-        Returns
-        -------
-        tuple of list of float
-            Position and velocity references, n each.
         """
         q_ref, qd_ref = [], []
         for w, phase, offset, a, minus_aw in self._per_joint:
