@@ -1,10 +1,18 @@
-"""What several sub-commands share: flags, number types, reading and checking a scenario."""
+"""What several sub-commands share: flags, number types, reading and checking a scenario.
+
+The three ``export-*`` commands share their arguments and their run too
+(:func:`add_export_arguments`, :func:`run_export`).
+"""
 
 import argparse
+from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, TypeAlias
 
 from fmu_ctrl.exceptions import InputError
+from fmu_ctrl.files import refuse_unsafe_target
+from fmu_ctrl.outputs.echo import quote_text
+from fmu_ctrl.sim.status import EXIT_OK
 
 if TYPE_CHECKING:
     from fmu_ctrl.scenario.scenario import Scenario
@@ -147,3 +155,19 @@ def load_checked_scenario(
     stop_time = getattr(args, "stop_time", None)
     # The library's one step after the overrides: simulate() takes it again on its own.
     return ready_to_run(scenario, stop_time=stop_time, compile_sources=compile_sources, **raised)
+
+
+def add_export_arguments(parser: argparse.ArgumentParser, output_help: str) -> None:
+    """Add an ``export-*`` command's scenario file and its ``-o/--output`` (`output_help`)."""
+    parser.add_argument("scenario", type=Path, help="scenario JSON file")
+    parser.add_argument("-o", "--output", type=Path, required=True, help=output_help)
+
+
+def run_export(args: argparse.Namespace, export: "Callable[[Scenario, Path], Path]") -> int:
+    """Run an ``export-*`` command: `export` the scenario to ``--output``, say what it wrote."""
+    from fmu_ctrl.scenario.scenario import load_scenario
+
+    refuse_unsafe_target(args.output)  # before the compiler runs
+    path = export(load_scenario(args.scenario), args.output)
+    print(f"wrote {quote_text(str(path))}")
+    return EXIT_OK

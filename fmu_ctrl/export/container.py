@@ -46,13 +46,11 @@ from fmpy.model_description import (
     Unknown,
 )
 
-from fmu_ctrl.builtin.build import write_zip
 from fmu_ctrl.builtin.codegen import xml_number
-from fmu_ctrl.export.controller_fmu import export_controller
+from fmu_ctrl.export.controller_fmu import export_controller, write_archive
 from fmu_ctrl.export.controller_variables import parameter_values, scenario_period
 from fmu_ctrl.export.ssp import CONTROLLER, PLANT, plant_fmu_file, plant_parameter_values, signals
 from fmu_ctrl.export.switching_fmu import fmu_kind
-from fmu_ctrl.files import replace_file
 from fmu_ctrl.scenario.scenario import Scenario
 
 #: The container's type of a component variable's FMI 2.0 type.
@@ -148,18 +146,9 @@ def _token(components: list[Component], mapping: dict) -> str:
 
 
 def export_container(scenario: Scenario, output: Path) -> Path:
-    """Write the scenario's closed loop (plant and controller FMUs) as one container FMU.
+    """Write the scenario's closed loop (plant and controller FMUs) as the container FMU `output`.
 
-    Parameters
-    ----------
-    scenario : Scenario
-    output : pathlib.Path
-        The ``.fmu`` file to write; parent directories are created.
-
-    Returns
-    -------
-    pathlib.Path
-        `output`.
+    Written as the other exports are (``write_archive``), `output` returned.
 
     Raises
     ------
@@ -169,7 +158,6 @@ def export_container(scenario: Scenario, output: Path) -> Path:
         If the controller FMU cannot be compiled.
     """
     signals(scenario)  # refuse a plant without velocities before anything is built
-    output = Path(output)
     with tempfile.TemporaryDirectory(prefix="fmu-ctrl-container-") as tmp:
         folder = Path(tmp)
         # The container unpacks each component into resources/<file stem>: fixed names.
@@ -193,6 +181,4 @@ def export_container(scenario: Scenario, output: Path) -> Path:
         # Zipped again, deterministically (make_archive stamps the time), by the safe writer.
         files = (p for p in unzipped.rglob("*") if p.is_file())
         entries = {p.relative_to(unzipped).as_posix(): p for p in files}
-        output.parent.mkdir(parents=True, exist_ok=True)
-        replace_file(output, lambda handle: write_zip(handle, entries))
-    return output
+        return write_archive(output, entries)

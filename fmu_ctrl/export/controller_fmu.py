@@ -91,22 +91,17 @@ def hand_written_sources(kind: ControllerKind = NUSSBAUM_KIND, fmi_version: int 
 def export_controller(
     scenario: Scenario, output: Path, kind: ControllerKind = NUSSBAUM_KIND, fmi_version: int = 2
 ) -> Path:
-    """Compile the scenario's controller FMU and write it to `output` (atomically).
+    """Compile the scenario's controller FMU, write it to `output` (:func:`write_archive`).
 
     Parameters
     ----------
     scenario : Scenario
     output : pathlib.Path
-        The ``.fmu`` file to write; parent directories are created.
+        The ``.fmu`` file to write, and what is returned.
     kind : ControllerKind
         The scenario's controller FMU (``fmu_ctrl.export.switching_fmu.fmu_kind``).
     fmi_version : int
         2 or 3 (Co-Simulation either way).
-
-    Returns
-    -------
-    pathlib.Path
-        `output`.
 
     Raises
     ------
@@ -117,8 +112,6 @@ def export_controller(
     """
     files = generated_files(scenario, kind, fmi_version)
     platform_dir, suffix = build_platform(fmi_version)
-    output = Path(output)
-    output.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="fmu-ctrl-export-") as tmp:
         folder = Path(tmp)
         for name, text in files.items():
@@ -128,7 +121,18 @@ def export_controller(
         generated = [folder / name for name in files if name != "modelDescription.xml"]
         sources = [*hand_written_sources(kind, fmi_version), *generated]
         entries = fmu_entries(folder / "modelDescription.xml", platform_dir, library, sources)
-        replace_file(output, lambda handle: write_zip(handle, entries))
+        return write_archive(output, entries)
+
+
+def write_archive(output: Path, entries: dict[str, Path]) -> Path:
+    """Write `entries` (name in the archive -> file) as the zip `output`; return its path.
+
+    The parent directories are created, the zip is deterministic (``write_zip``) and
+    written by the safe writer: the three exports (FMU, SSP, container) end here.
+    """
+    output = Path(output)
+    output.parent.mkdir(parents=True, exist_ok=True)
+    replace_file(output, lambda handle: write_zip(handle, entries))
     return output
 
 

@@ -42,13 +42,12 @@ from pyssp_standard.common_content_ssc import TypeReal
 from pyssp_standard.ssd import Component, Connector, DefaultExperiment, ParameterBinding, System
 from pyssp_standard.unit import BaseUnit, Unit, Units
 
-from fmu_ctrl.builtin.build import builtin_plant_fmu, write_zip
+from fmu_ctrl.builtin.build import builtin_plant_fmu
 from fmu_ctrl.controllers.reference import TableReference
 from fmu_ctrl.exceptions import InputError
-from fmu_ctrl.export.controller_fmu import export_controller
+from fmu_ctrl.export.controller_fmu import export_controller, write_archive
 from fmu_ctrl.export.controller_variables import parameter_values, scenario_period
 from fmu_ctrl.export.switching_fmu import fmu_kind
-from fmu_ctrl.files import replace_file
 from fmu_ctrl.fmu.preflight import read_interface
 from fmu_ctrl.scenario.scenario import Scenario
 
@@ -216,20 +215,7 @@ def write_ssd(scenario: Scenario, path: Path, plant_source: str, plant_fmu: Path
 
 
 def export_ssp(scenario: Scenario, output: Path) -> Path:
-    """Write the scenario's closed loop as an SSP 1.0 archive.
-
-    Parameters
-    ----------
-    scenario : Scenario
-    output : pathlib.Path
-        The ``.ssp`` file to write; parent directories are created.
-
-    Returns
-    -------
-    pathlib.Path
-        `output`.
-    """
-    output = Path(output)
+    """Write the scenario's closed loop as the SSP 1.0 archive `output` (``write_archive``)."""
     plant_fmu = plant_fmu_file(scenario)
     model = scenario.plant.builtin_model
     plant_source = f"resources/{model}.fmu" if model is not None else f"resources/{plant_fmu.name}"
@@ -250,9 +236,7 @@ def export_ssp(scenario: Scenario, output: Path) -> Path:
             "resources/plant.ssv": folder / "plant.ssv",
             "resources/controller.ssv": folder / "controller.ssv",
         }
-        output.parent.mkdir(parents=True, exist_ok=True)
-        replace_file(output, lambda handle: write_zip(handle, entries))
-    return output
+        return write_archive(output, entries)
 
 
 def plant_parameter_values(scenario: Scenario, plant_fmu: Path) -> list[tuple[str, str, object]]:
