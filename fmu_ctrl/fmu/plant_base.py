@@ -3,9 +3,9 @@
 :class:`PlantFMU` takes an FMI 2.0 or FMI 3.0 FMU resolved once by
 :func:`fmu_ctrl.fmu.preflight.resolve_fmu`, checks it against the scenario's
 mapping before anything is instantiated, maps the variable names to value
-references once, and exposes the calls a master needs on its hot path over
-buffers allocated once; what differs between the versions is bound once at
-set-up (:meth:`PlantFMU._bind`).  Its two interfaces are in
+references once (:mod:`fmu_ctrl.fmu.plant_mapping`), and exposes the calls a
+master needs on its hot path over buffers allocated once; what differs between
+the versions is bound once at set-up (:meth:`PlantFMU._bind`).  Its two interfaces are in
 :mod:`fmu_ctrl.fmu.plant` (:class:`~fmu_ctrl.fmu.plant.ModelExchangePlant`,
 :class:`~fmu_ctrl.fmu.plant.CoSimulationPlant`, :func:`~fmu_ctrl.fmu.plant.open_plant`).
 """
@@ -16,7 +16,7 @@ import sys
 import tempfile
 import zipfile
 from collections.abc import Sequence
-from ctypes import byref, c_double
+from ctypes import byref
 from pathlib import Path
 from types import TracebackType
 from typing import Any
@@ -31,7 +31,6 @@ from fmpy.fmi2 import (
     fmi2CallbackFreeMemoryTYPE,
     fmi2CallbackFunctions,
     fmi2Fatal,
-    fmi2ValueReference,
 )
 from fmpy.fmi3 import FMU3Model, FMU3Slave
 
@@ -44,22 +43,18 @@ from fmu_ctrl.fmu.fmi_log import (
     FmiFailure,
     keep_log_message,
     loader_reason,
-    value_count,
 )
 from fmu_ctrl.fmu.fmi_logging import call_logger, fmi_settings
-from fmu_ctrl.fmu.preflight import ResolvedFmu, fmi2_type, variable_by_name
+from fmu_ctrl.fmu.plant_mapping import PlantMapping
+from fmu_ctrl.fmu.preflight import ResolvedFmu
 from fmu_ctrl.isolation.heartbeat import beat, busy
 from fmu_ctrl.process.interrupts import forget_temp_dir, masked, register_temp_dir
-from fmu_ctrl.scenario.scenario import MODEL_EXCHANGE, PlantConfig, Signal
+from fmu_ctrl.scenario.scenario import MODEL_EXCHANGE, PlantConfig
 
 Vector = np.ndarray
-MEASURED_CAUSALITIES = ("output", "local")
-#: What ``output.plant_variables`` may record: anything fmi2GetReal (fmi3GetFloat64) reads after
-#: initialization.
-RECORDED_CAUSALITIES = ("output", "local", "parameter", "calculatedParameter", "input")
 
 
-class PlantFMU:
+class PlantFMU(PlantMapping):
     """What model-exchange and co-simulation plants share: preflight, mapping, clean-up.
 
     Use as a context manager, or call :meth:`close`; both terminate and free the
@@ -133,94 +128,6 @@ class PlantFMU:
                 f"{self.path}: has {self.description.numberOfEventIndicators} event indicators; "
                 "this master cannot handle state events (use its co_simulation interface)"
             )
-
-    def _map_variables(self, config: PlantConfig) -> None:
-        """Resolve every mapped name to a value reference and a scale, once."""
-        n = self.joints
-        for role, signals in (("inputs", config.inputs), ("positions", config.positions)):
-            if len(signals) != n:
-                raise FmuError(
-                    f"{self.path}: {len(signals)} {role} mapped, the controller has {n} joints"
-                )
-        if config.velocities and len(config.velocities) != n:
-            count = len(config.velocities)
-            raise FmuError(f"{self.path}: {count} velocities mapped, the controller has {n} joints")
-        measured = (*config.positions, *config.velocities, *config.torques)
-        self.measured_names = tuple(s.name for s in measured)
-        self.has_velocities = bool(config.velocities)
-        # FMI names of what derivatives() returns, so a NaN can be named.
-        self.derivative_names = tuple(d.variable.name for d in self.description.derivatives)
-        self.has_torques = bool(config.torques)
-        # Where the torques sit in the measured outputs: after the positions and velocities.
-        first_torque = len(config.positions) + len(config.velocities)
-        self._torques = slice(first_torque, first_torque + len(config.torques))
-        self._vr_u = self._value_references(config.inputs, ("input",), "plant.inputs")
-        fields = [
-            f"plant.{key}[{i}]"
-            for key in ("positions", "velocities", "torques")
-            for i in range(len(getattr(config, key)))
-        ]
-        self._vr_y = self._value_references(measured, MEASURED_CAUSALITIES, fields)
-        self._parameters = self._typed_parameters(config)
-        self._u_scale = [s.scale for s in config.inputs]
-        self._y_scale = [s.scale for s in measured]
-        # Multiplying by 1.0 changes nothing, so unit scales (the usual case) are skipped.
-        self._scale_u = any(scale != 1.0 for scale in self._u_scale)
-        self._scale_y = any(scale != 1.0 for scale in self._y_scale)
-        # ctypes arrays, passed to fmpy as they are: a slice of one is a list of floats.
-        self._u = (c_double * n)()
-        self._y = (c_double * len(measured))()
-        self._n_u, self._n_y = value_count(n), value_count(len(measured))
-        self._map_recorded(config.recorded)
-
-    def _map_recorded(self, names: tuple[str, ...]) -> None:
-        """Resolve ``output.plant_variables`` to value references and a buffer."""
-        signals = [Signal(name) for name in names]
-        fields = [f"output.plant_variables[{i}]" for i in range(len(names))]
-        self.recorded_names = names
-        self._vr_rec = self._value_references(signals, RECORDED_CAUSALITIES, fields)
-        self._rec = (c_double * len(names))()
-        self._n_rec = value_count(len(names))
-
-    def _typed_parameters(self, config: PlantConfig) -> dict[str, tuple[list[int], list]]:
-        """Return the parameter start values grouped by the fmpy setter their type needs.
-
-        FMI 2.0: ``setReal``, ``setInteger``, ``setBoolean``; FMI 3.0: one setter per
-        type (``setFloat64``, ``setInt32``, ...).
-        """
-        groups: dict[str, tuple[list[int], list]] = {}
-        kinds = ("Real", "Integer", "Boolean")
-        for name, value in config.parameters.items():
-            where = f"plant.parameters.{name}"
-            v = variable_by_name(self.description, name, ("parameter",), where, self.path, kinds)
-            kind = fmi2_type(v)
-            if kind != "Real" and value != int(value):
-                raise FmuError(f"{self.path}: {where}: {name!r} is {v.type}, got {value:g}")
-            converted = {"Real": float, "Integer": int, "Boolean": bool}[kind](value)
-            setter = f"set{v.type}" if self.fmi3 else f"set{kind}"
-            refs, values = groups.setdefault(setter, ([], []))
-            refs.append(v.valueReference)
-            values.append(converted)
-        return groups
-
-    def _value_references(
-        self, signals: Sequence[Signal], causalities: tuple[str, ...], field: str | list[str]
-    ) -> Any:
-        """Return a ctypes array of the signals' value references, checking each.
-
-        `field` is the scenario field the signals come from (``"plant.inputs"``),
-        or one field per signal, so a preflight error names it.
-        """
-        fields = (
-            field if isinstance(field, list) else [f"{field}[{i}]" for i in range(len(signals))]
-        )
-        if field == "plant.parameters":
-            fields = [f"plant.parameters.{s.name}" for s in signals]
-        found = [
-            variable_by_name(self.description, s.name, causalities, where, self.path)
-            for s, where in zip(signals, fields, strict=True)
-        ]
-        return (fmi2ValueReference * len(found))(*(v.valueReference for v in found))
 
     def _extract(self) -> None:
         """Unpack the FMU and check it has a binary for this platform."""

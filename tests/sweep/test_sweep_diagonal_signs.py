@@ -11,7 +11,8 @@ from helpers.sweep_cases import PAPER, sweep, write
 
 from fmu_ctrl.exceptions import ScenarioError
 from fmu_ctrl.scenario.baseline_config import baseline_from_document
-from fmu_ctrl.sweep.file import diagonal_sign_pattern, load_sweep
+from fmu_ctrl.sweep.axes import diagonal_sign_pattern
+from fmu_ctrl.sweep.file import load_sweep
 
 ROOT = Path(__file__).resolve().parents[2]
 THREE_LINK = ROOT / "scenarios" / "three_link.json"
