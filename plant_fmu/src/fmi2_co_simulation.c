@@ -198,15 +198,25 @@ static int admit_status(Instance *inst, const char *fn, const void *value)
     return 1;
 }
 
-fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value)
+/* Why the status queries but lastSuccessfulTime and terminated have no answer. */
+#define NOT_AVAILABLE \
+    "status kind %d is not available: fmi2DoStep is synchronous and never returns fmi2Pending"
+
+/* A status query with no answer here: admitted, then discarded (`fmt` says why, of `s`). */
+static fmi2Status unanswered_status(fmi2Component c, const char *fn, fmi2StatusKind s,
+                                    const void *value, const char *fmt)
 {
     Instance *inst = (Instance *)c;
 
-    if (!admit_status(inst, "fmi2GetStatus", value)) {
+    if (!admit_status(inst, fn, value)) {
         return fmi2Error;
     }
-    return discard(inst, "fmi2GetStatus", "status kind %d is not available: fmi2DoStep is "
-                   "synchronous and never returns fmi2Pending", (int)s);
+    return discard(inst, fn, fmt, (int)s);
+}
+
+fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value)
+{
+    return unanswered_status(c, "fmi2GetStatus", s, value, NOT_AVAILABLE);
 }
 
 fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value)
@@ -225,13 +235,8 @@ fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *
 
 fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value)
 {
-    Instance *inst = (Instance *)c;
-
-    if (!admit_status(inst, "fmi2GetIntegerStatus", value)) {
-        return fmi2Error;
-    }
-    return discard(inst, "fmi2GetIntegerStatus", "status kind %d is not an Integer status",
-                   (int)s);
+    return unanswered_status(c, "fmi2GetIntegerStatus", s, value,
+                             "status kind %d is not an Integer status");
 }
 
 fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value)
@@ -252,13 +257,7 @@ fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boo
 
 fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value)
 {
-    Instance *inst = (Instance *)c;
-
-    if (!admit_status(inst, "fmi2GetStringStatus", value)) {
-        return fmi2Error;
-    }
-    return discard(inst, "fmi2GetStringStatus", "status kind %d is not available: fmi2DoStep "
-                   "is synchronous and never returns fmi2Pending", (int)s);
+    return unanswered_status(c, "fmi2GetStringStatus", s, value, NOT_AVAILABLE);
 }
 
 /* ------------------------- Co-Simulation: input and output derivatives */

@@ -78,16 +78,29 @@ static void log_call(const Instance *inst, const char *fn)
     }
 }
 
+/* Log "fn: what", `what` formatted from `fmt` and `args`: as an error (fail) or,
+ * for fmi2Discard, as a discard (discard). */
+static void log_outcome(const Instance *inst, fmi2Status status, const char *fn,
+                        const char *fmt, va_list args)
+{
+    char what[LOG_BUFFER_SIZE];
+
+    vsnprintf(what, sizeof what, fmt, args);
+    if (status == fmi2Discard) {
+        log_discard(inst, "%s: %s", fn, what);
+    } else {
+        log_early(&inst->cb, inst->name, "%s: %s", fn, what);
+    }
+}
+
 /* Log an error, move the instance to the error state and return fmi2Error. */
 fmi2Status fail(Instance *inst, const char *fn, const char *fmt, ...)
 {
-    char what[LOG_BUFFER_SIZE];
     va_list args;
 
     va_start(args, fmt);
-    vsnprintf(what, sizeof what, fmt, args);
+    log_outcome(inst, fmi2Error, fn, fmt, args);
     va_end(args);
-    log_early(&inst->cb, inst->name, "%s: %s", fn, what);
     inst->mode = MODE_ERROR;
     return fmi2Error;
 }
@@ -96,13 +109,11 @@ fmi2Status fail(Instance *inst, const char *fn, const char *fmt, ...)
  * category logStatusDiscard) and return fmi2Discard; the mode is kept. */
 fmi2Status discard(Instance *inst, const char *fn, const char *fmt, ...)
 {
-    char what[LOG_BUFFER_SIZE];
     va_list args;
 
     va_start(args, fmt);
-    vsnprintf(what, sizeof what, fmt, args);
+    log_outcome(inst, fmi2Discard, fn, fmt, args);
     va_end(args);
-    log_discard(inst, "%s: %s", fn, what);
     return fmi2Discard;
 }
 
