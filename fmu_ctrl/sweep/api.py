@@ -16,12 +16,16 @@ import tempfile
 from collections.abc import Mapping, Sequence
 from os import PathLike
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from fmu_ctrl.exceptions import ScenarioError
 from fmu_ctrl.scenario.overrides import json_value
 from fmu_ctrl.scenario.scenario import BUILTIN_PLANT, resolve_relative
 from fmu_ctrl.sweep.file import Sweep, check_run, load_sweep, run_id, sweep_from_document
+
+if TYPE_CHECKING:
+    from fmu_ctrl.sweep.run import SweepProgress
+    from fmu_ctrl.sweep.worker import RunTask
 
 #: How messages name a sweep given as a dict, and its default name.
 DICT_SOURCE, DICT_NAME = "<sweep dict>", "sweep"
@@ -77,11 +81,26 @@ def sweep(
     >>> rows = fmu_ctrl.sweep("scenarios/sweeps/gamma.json", workers=2)  # doctest: +SKIP
     >>> [(row["gamma"], row["tracks"]) for row in rows]  # doctest: +SKIP
     """
-    from fmu_ctrl.sweep.executor import LocalExecutor
     from fmu_ctrl.sweep.output import run_rows
-    from fmu_ctrl.sweep.run import run_sweep, sweep_directory, write_sweep_outputs
 
     plan = sweep_plan(source, overrides, Path(base_dir))
+    records, progress = local_sweep(plan, workers, out, isolate, timeout)
+    if progress.interrupted:
+        raise KeyboardInterrupt
+    return run_rows(records, plan)
+
+
+def local_sweep(
+    plan: Sweep, workers: int | None, out: str | PathLike | None, isolate: bool | None,
+    timeout: float,
+) -> tuple[dict[str, dict[str, Any]], "SweepProgress"]:  # fmt: skip
+    """Return the records and progress of `plan` run on local workers (:func:`sweep`'s run).
+
+    The journal goes to a temporary folder, or with `out` to `out` with the outputs.
+    """
+    from fmu_ctrl.sweep.executor import LocalExecutor
+    from fmu_ctrl.sweep.run import run_sweep, sweep_directory, write_sweep_outputs
+
     executor = LocalExecutor(workers or os.cpu_count() or 1)
     facts = {"kind": "local", "workers": executor.workers}
     with tempfile.TemporaryDirectory(prefix="fmu-ctrl-sweep-") as scratch:
@@ -91,9 +110,7 @@ def sweep(
                                           timeout=timeout, quiet=True)  # fmt: skip
             if out is not None:
                 write_sweep_outputs(records, plan, progress, directory, facts)
-    if progress.interrupted:
-        raise KeyboardInterrupt
-    return run_rows(records, plan)
+    return records, progress
 
 
 def sweep_plan(
@@ -155,20 +172,36 @@ def run_scenarios(
         After Ctrl-C (the runs in flight are stopped).
     """
     from fmu_ctrl.sweep.executor import LocalExecutor
-    from fmu_ctrl.sweep.run import fmu_digest
-    from fmu_ctrl.sweep.worker import RunTask
 
-    tasks, digests = [], {}
-    for index, given in enumerate(documents):
-        document = scenario_document(given, index, Path(base_dir))
-        sha = fmu_digest(document["plant"]["fmu"], digests)
-        tasks.append(RunTask(f"{index}-{run_id(document)}", document, sha, isolate, timeout,
-                             tracking_tolerance=tracking_tolerance))  # fmt: skip
+    tasks = scenario_tasks(documents, Path(base_dir), isolate, timeout, tracking_tolerance)
     if executor is None:
         with LocalExecutor(os.cpu_count() or 1) as local:
             options = {"isolate": isolate, "timeout": timeout}
             return run_scenarios(documents, local, base_dir=base_dir,
                                  tracking_tolerance=tracking_tolerance, **options)  # fmt: skip
+    rows = rows_by_run(executor, tasks)
+    return [{"run_id": task.run_id.partition("-")[2], **rows[task.run_id]} for task in tasks]
+
+
+def scenario_tasks(
+    documents: Sequence[Mapping[str, Any]], base_dir: Path, isolate: bool | None,
+    timeout: float, tracking_tolerance: float | None,
+) -> list["RunTask"]:  # fmt: skip
+    """Return the worker's task of each document (validated), named by index and run id."""
+    from fmu_ctrl.sweep.run import fmu_digest
+    from fmu_ctrl.sweep.worker import RunTask
+
+    tasks, digests = [], {}
+    for index, given in enumerate(documents):
+        document = scenario_document(given, index, base_dir)
+        sha = fmu_digest(document["plant"]["fmu"], digests)
+        tasks.append(RunTask(f"{index}-{run_id(document)}", document, sha, isolate, timeout,
+                             tracking_tolerance=tracking_tolerance))  # fmt: skip
+    return tasks
+
+
+def rows_by_run(executor: Any, tasks: list["RunTask"]) -> dict[str, dict[str, Any]]:
+    """Return each task's row by task id, ``wall_time`` added; Ctrl-C cancels the runs."""
     rows: dict[str, dict[str, Any]] = {}
     try:
         for outcome in executor.outcomes(tasks):
@@ -177,7 +210,7 @@ def run_scenarios(
     except KeyboardInterrupt:
         executor.cancel()
         raise
-    return [{"run_id": task.run_id.partition("-")[2], **rows[task.run_id]} for task in tasks]
+    return rows
 
 
 def scenario_document(given: Mapping[str, Any], index: int, base_dir: Path) -> dict[str, Any]:

@@ -118,6 +118,12 @@ class SweepProgress:
     started: float = field(default_factory=time.perf_counter)
     run_wall_times: list[float] = field(default_factory=list)
 
+    def count(self, record: dict[str, Any], wall_time: float) -> None:
+        """Count one finished run: its journal `record` and its `wall_time` in its worker."""
+        self.done += 1
+        self.failed += record["status"] != "ok"
+        self.run_wall_times.append(wall_time)
+
 
 def read_journal(text: str, wanted: set[str]) -> dict[str, dict[str, Any]]:
     """Return the finished records of a journal's text that belong to this sweep, by run id.
@@ -219,9 +225,7 @@ def run_sweep(
                 if record is None:
                     continue
                 records[outcome.run_id] = record
-                progress.done += 1
-                progress.failed += record["status"] != "ok"
-                progress.run_wall_times.append(outcome.wall_time)
+                progress.count(record, outcome.wall_time)
                 if outcome.result is not None:
                     write_run_outputs(outcome, documents[outcome.run_id], sweep, out)
                 bar.update(progress.failed)
