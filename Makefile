@@ -32,6 +32,7 @@ bench: $(BIN)/.installed
 lint: $(BIN)/.installed
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
+	$(BIN)/python tools/function_lengths.py --check
 
 clean:
 	rm -rf $(VENV) plant_fmu/build results

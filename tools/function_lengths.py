@@ -72,21 +72,21 @@ def over_the_limits(root: Path = ROOT) -> list[str]:
     return lines
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Print the longest functions and the module sizes, or check them (``--check``)."""
+def main(argv: list[str] | None = None, root: Path = ROOT) -> int:
+    """Print the longest functions and the module sizes of `root`, or check them (``--check``)."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("count", nargs="?", type=int, default=10, help="functions to print")
     parser.add_argument("--check", action="store_true", help="exit 1 if a limit is broken")
     args = parser.parse_args(argv)
     if args.check:
-        broken = over_the_limits()
+        broken = over_the_limits(root)
         print("\n".join(broken) if broken else "0 functions or modules over the limits")
         return 1 if broken else 0
     print("lines  code  function")
-    for total, code, name in function_lengths()[: args.count]:
+    for total, code, name in function_lengths(root)[: args.count]:
         print(f"{total:5d} {code:5d}  {name}")
     print("\nlines  module")
-    for total, name in module_lengths():
+    for total, name in module_lengths(root):
         print(f"{total:5d}  {name}")
     return 0
 

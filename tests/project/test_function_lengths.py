@@ -41,7 +41,14 @@ def test_a_long_function_and_a_long_module_are_named(tmp_path):
     ]
 
 
-def test_check_exits_1_on_the_package_only_when_it_breaks_a_limit():
+def test_the_package_is_within_the_limits():
     done = subprocess.run([sys.executable, str(SCRIPT), "--check"], capture_output=True, text=True)
+    assert done.returncode == 0, done.stdout
+    assert done.stdout.startswith("0 functions or modules over the limits")
+
+
+def test_check_exits_1_on_a_tree_over_the_limits(tmp_path, capsys):
     tool = load_tool("function_lengths")
-    assert done.returncode == (1 if tool.over_the_limits() else 0), done.stdout
+    write_module(tmp_path, "long", function_of(tool.MAX_FUNCTION_LINES + 1))
+    assert tool.main(["--check"], tmp_path) == 1
+    assert capsys.readouterr().out == "function long:f: 61 lines > 60\n"
