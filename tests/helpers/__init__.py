@@ -13,6 +13,10 @@ import subprocess
 import sys
 from pathlib import Path
 from types import ModuleType
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    import pytest
 
 #: The repository root: the checkout under test.
 ROOT = Path(__file__).resolve().parents[2]
@@ -79,3 +83,12 @@ def scenario_without_figures(path: Path, folder: Path, **simulation: object) -> 
     target = folder / path.name
     target.write_text(json.dumps(document))
     return target
+
+
+def main_output(argv: list[object], capsys: "pytest.CaptureFixture[str]") -> tuple[int, str, str]:
+    """Run ``fmu-ctrl ARGV`` in this process; return its status, stdout and stderr (`capsys`'s)."""
+    from fmu_ctrl.cli.main import main
+
+    status = main([str(a) for a in argv])
+    out, err = capsys.readouterr()
+    return status, out, err

@@ -8,14 +8,9 @@ from pathlib import Path
 
 import pytest
 from helpers import PAPER, run_cli
+from helpers import main_output as run
 
 from fmu_ctrl.cli.main import main
-
-
-def run(argv, capsys):
-    status = main([str(a) for a in argv])
-    out, err = capsys.readouterr()
-    return status, out, err
 
 
 def vendor_scenario(tmp_path: Path, design: dict | None = None) -> Path:

@@ -4,6 +4,7 @@ import json
 from pathlib import Path
 
 from helpers import PAPER, SCENARIOS
+from helpers import main_output as run
 
 from fmu_ctrl.cli.main import main
 
@@ -12,12 +13,6 @@ MIXED_REASON = (
     "plant.kappa = diag(1, -1) has a symmetric part of mixed signs: one Nussbaum gain cannot "
     'cover it; use controller.type "sign_switching_pid"'
 )
-
-
-def run(argv, capsys):
-    status = main([str(a) for a in argv])
-    out, err = capsys.readouterr()
-    return status, out, err
 
 
 def scenario(tmp_path: Path, plant: dict | None = None, controller: dict | None = None) -> Path:
