@@ -15,7 +15,7 @@ from fmpy.fmi2 import fmi2ValueReference
 
 from fmu_ctrl.exceptions import FmuError
 from fmu_ctrl.fmu.fmi_log import value_count
-from fmu_ctrl.fmu.preflight import fmi2_type, variable_by_name
+from fmu_ctrl.fmu.preflight import fmi2_type, positions_settled_by_units, variable_by_name
 from fmu_ctrl.scenario.scenario import PlantConfig, Signal
 
 MEASURED_CAUSALITIES = ("output", "local")
@@ -50,6 +50,8 @@ class PlantMapping:
         measured = (*config.positions, *config.velocities, *config.torques)
         self.measured_names = tuple(s.name for s in measured)
         self.has_velocities = bool(config.velocities)
+        # Joints whose declared unit fixes the scale: no unit-error warnings for them.
+        self.positions_settled = positions_settled_by_units(self.description, config.positions)
         # FMI names of what derivatives() returns, so a NaN can be named.
         self.derivative_names = tuple(d.variable.name for d in self.description.derivatives)
         self.has_torques = bool(config.torques)

@@ -23,8 +23,8 @@ from fmu_ctrl.files import file_sha256
 from fmu_ctrl.fmu.archive import ArchiveFacts, check_fmu_archive
 from fmu_ctrl.fmu.identity import FmuIdentity, offered_interfaces
 from fmu_ctrl.fmu.interface import FmuInterface, FmuUnit, FmuVariable
-from fmu_ctrl.fmu.units import SI_BASE_UNITS, TORQUE
-from fmu_ctrl.scenario.scenario import CO_SIMULATION, MODEL_EXCHANGE, PlantConfig
+from fmu_ctrl.fmu.units import ANGLE, SI_BASE_UNITS, TORQUE
+from fmu_ctrl.scenario.scenario import CO_SIMULATION, MODEL_EXCHANGE, PlantConfig, Signal
 
 
 def plant_fmu_path(config: PlantConfig) -> Path:
@@ -183,6 +183,29 @@ def declared_units(description: ModelDescription) -> Callable[[ScalarVariable], 
         return v.unit or (units.get(v.declaredType.name) if v.declaredType else None) or ""
 
     return unit
+
+
+def positions_settled_by_units(
+    description: ModelDescription, positions: Iterable[Signal]
+) -> tuple[bool, ...]:
+    """Return, per mapped position, whether the FMU's declared unit fixes its scale.
+
+    A position is settled when its variable declares an angle unit (BaseUnit
+    rad = 1, no offset) whose factor to rad is the mapping's scale: the
+    plausibility checks of :mod:`fmu_ctrl.fmu.units`, which look for degrees
+    read as radians, then have nothing to find.
+    """
+    unit = declared_units(description)
+    definitions = {u.name: unit_definition(u) for u in description.unitDefinitions if u.name}
+    variables = {v.name: v for v in description.modelVariables}
+
+    def settled(signal: Signal) -> bool:
+        variable = variables.get(signal.name)
+        known = definitions.get(unit(variable)) if variable is not None else None
+        return (known is not None and known.exponents == ANGLE and known.offset == 0.0
+                and known.factor == signal.scale)  # fmt: skip
+
+    return tuple(settled(s) for s in positions)
 
 
 def read_interface(path: Path) -> FmuInterface:

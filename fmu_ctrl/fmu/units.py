@@ -172,7 +172,11 @@ def start_warnings(q0: Sequence[float], positions: Sequence[Signal]) -> list[str
 
 
 def first_step_warnings(
-    q0: Sequence[float], q1: Sequence[float], dt: float, positions: Sequence[Signal]
+    q0: Sequence[float],
+    q1: Sequence[float],
+    dt: float,
+    positions: Sequence[Signal],
+    settled: Sequence[bool] = (),
 ) -> list[str]:
     """Return a warning for each joint that jumps more than half a turn in the first sample.
 
@@ -184,6 +188,10 @@ def first_step_warnings(
         Time between them, s.
     positions : sequence of Signal
         The scenario's ``plant.positions`` mapping.
+    settled : sequence of bool, optional
+        Per joint, whether the FMU's declared unit fixes the scale
+        (:func:`fmu_ctrl.fmu.preflight.positions_settled_by_units`): such a joint's
+        motion is the arm's, not a unit error, and is not warned about.
 
     Returns
     -------
@@ -193,8 +201,13 @@ def first_step_warnings(
         f"plant.positions[{i}] ({signal.name!r}, scale {signal.scale:g}): q{i + 1} jumped "
         f"{b - a:+.4g} rad in the first {dt:g} s; check the mapping's scale and sign"
         for i, (a, b, signal) in enumerate(zip(q0, q1, positions, strict=True))
-        if abs(b - a) > FIRST_STEP_JUMP
+        if abs(b - a) > FIRST_STEP_JUMP and not is_settled(settled, i)
     ]
+
+
+def is_settled(settled: Sequence[bool], joint: int) -> bool:
+    """Return whether `joint`'s scale is fixed by a declared unit (no flags: none is)."""
+    return joint < len(settled) and settled[joint]
 
 
 def warn_about_start(q0: Sequence[float], positions: Sequence[Signal]) -> list[str]:
@@ -212,7 +225,11 @@ def warn_about_start(q0: Sequence[float], positions: Sequence[Signal]) -> list[s
 
 
 def first_second_warnings(
-    low: Sequence[float], high: Sequence[float], span: float, positions: Sequence[Signal]
+    low: Sequence[float],
+    high: Sequence[float],
+    span: float,
+    positions: Sequence[Signal],
+    settled: Sequence[bool] = (),
 ) -> list[str]:
     """Return a warning for each joint whose q spanned more than a turn in the first second.
 
@@ -227,10 +244,13 @@ def first_second_warnings(
     span : float
         The time those rows cover, s.
     positions : sequence of Signal
+    settled : sequence of bool, optional
+        As for :func:`first_step_warnings`: a joint whose declared unit fixes the
+        scale is not warned about (a diverging run spans turns in rad too).
     """
     texts = []
     for i, (a, b, signal) in enumerate(zip(low, high, positions, strict=True)):
-        if not b - a > FIRST_SECOND_RANGE:
+        if not b - a > FIRST_SECOND_RANGE or is_settled(settled, i):
             continue
         guess = ""
         if signal.scale == 1.0 and (b - a) * RAD_PER_DEG <= FIRST_SECOND_RANGE:
@@ -259,6 +279,8 @@ class FirstStepCheck:
         Where q is in a row (``ColumnLayout.slices["q"]``).
     forward : callable, optional
         The sink to pass every row on to.
+    settled : sequence of bool, optional
+        Per joint, whether the FMU's declared unit fixes the scale: not checked.
     """
 
     def __init__(
@@ -266,8 +288,10 @@ class FirstStepCheck:
         positions: Sequence[Signal],
         q_columns: slice,
         forward: Callable[[list[float]], None] | None = None,
+        settled: Sequence[bool] = (),
     ) -> None:
         self.positions = positions
+        self.settled = tuple(settled)
         self.q_columns = q_columns
         self.forward = forward
         self.first: list[float] | None = None
@@ -292,12 +316,13 @@ class FirstStepCheck:
         if not self.stepped:
             self.stepped = True
             dt = row[0] - self.first[0]
-            self._warn(first_step_warnings(self.first[self.q_columns], q, dt, self.positions))
+            first = self.first[self.q_columns]
+            self._warn(first_step_warnings(first, q, dt, self.positions, self.settled))
         self.low = [min(a, b) for a, b in zip(self.low, q, strict=True)]
         self.high = [max(a, b) for a, b in zip(self.high, q, strict=True)]
         span = row[0] - self.first[0]
         # Warned as soon as a joint has spanned a turn: a unit error diverges soon after.
-        spanned = first_second_warnings(self.low, self.high, span, self.positions)
+        spanned = first_second_warnings(self.low, self.high, span, self.positions, self.settled)
         self.done = bool(spanned) or span >= FIRST_SECOND
         self._warn(spanned)
 

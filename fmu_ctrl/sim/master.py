@@ -117,7 +117,8 @@ def simulate(
         layout = ColumnLayout(scenario.joints, plant.has_torques, extra_columns(scenario))
         # Before the first step: a unit error in the mapping shows in q(0) (fmu_ctrl.fmu.units).
         start = warn_about_start(plant.read_outputs()[: scenario.joints], scenario.plant.positions)
-        check = FirstStepCheck(scenario.plant.positions, layout.slices["q"], on_row)
+        positions, settled = scenario.plant.positions, plant.positions_settled
+        check = FirstStepCheck(positions, layout.slices["q"], on_row, settled)
         recorded = plant.read_recorded if scenario.plant.recorded else None
         recorder = Recorder(layout, scenario.simulation.limits, check, recorded)
         run_loop = loop_for(scenario)  # the one registry of loops (fmu_ctrl.sim.loops)

@@ -137,3 +137,45 @@ def test_start_check_passes_a_plausible_pose_and_names_a_jump():
     assert start_warnings([1.2, 15.0], positions)[0].startswith("plant.positions[1] ('q[2]'")
     jumps = first_step_warnings([0.0, 0.0], [0.1, 4.0], 0.01, positions)
     assert len(jumps) == 1 and "q2 jumped +4 rad in the first 0.01 s" in jumps[0]
+
+
+def test_a_declared_angle_unit_settles_the_scale_and_silences_the_unit_checks(declared_fmu):
+    """Degrees declared as a unit with factor pi/180 settle scale pi/180; scale 1 is not settled."""
+    from fmpy import read_model_description
+
+    from fmu_ctrl.builtin.build import builtin_plant_fmu
+    from fmu_ctrl.fmu.preflight import positions_settled_by_units
+
+    vendor = read_model_description(str(declared_fmu))
+    degree = [Signal(name, math.pi / 180) for name in ANGLES]
+    assert positions_settled_by_units(vendor, degree) == (True, True)
+    assert positions_settled_by_units(vendor, [Signal(ANGLES[0]), Signal("no_such")]) == (
+        False,
+        False,
+    )
+    builtin = read_model_description(str(builtin_plant_fmu()))
+    assert positions_settled_by_units(builtin, [Signal("q[1]"), Signal("q[2]", 2.0)]) == (
+        True,
+        False,
+    )
+    q0, q1 = [0.0, 0.0], [4.0, 4.0]
+    assert len(first_step_warnings(q0, q1, 0.01, degree)) == 2
+    assert first_step_warnings(q0, q1, 0.01, degree, (True, False)) == [
+        first_step_warnings(q0, q1, 0.01, degree)[1]
+    ]
+
+
+def test_a_diverging_built_in_run_is_not_taken_for_a_unit_error(tmp_path, capsys):
+    """The built-in arm declares q in rad: a run that spins its joints is told it diverged, only."""
+    doc = json.loads((ROOT / "scenarios" / "paper.json").read_text())
+    doc["controller"] = {"type": "known_sign_pid", "gamma": 0.5, "gain": 200.0, "direction": 1}
+    doc["plant"]["kappa"] = [[-1.0, 0.0], [0.0, -1.0]]  # told the wrong sign: it spins away
+    doc["simulation"].update(stop_time=1.0)
+    doc["output"] = {"figures": False}
+    path = tmp_path / "wrong_sign.json"
+    path.write_text(json.dumps(doc))
+    status = main(["simulate", str(path), "--out", str(tmp_path / "out"), "--quiet"])
+    err = capsys.readouterr().err
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert status == 1 and summary["status"] == "diverged", err
+    assert "spanned" not in err and "jumped" not in err and summary["warnings"] == []
