@@ -28,10 +28,6 @@ from numpy.typing import NDArray
 from fmu_ctrl.controllers.nussbaum_pid import ControlTerms, Floats, Vector, as_floats
 from fmu_ctrl.exceptions import InputError
 
-#: Step of the central differences of M(q) used for the Coriolis term [rad].
-DIFFERENCE_STEP = 1e-6
-
-
 class KnownSignPID:
     """Linked-gain PID ``u_i = d_i K Psi_i`` with the control directions d_i known.
 
@@ -198,14 +194,27 @@ class PlanarArm:
         jacs = self.jacobians(q)
         return self.gravity * sum(m * jac[1] for m, jac in zip(self.masses, jacs, strict=True))
 
+    def mass_matrix_derivatives(self, q: NDArray[np.float64]) -> list[NDArray[np.float64]]:
+        """Return dM/dq_k for k = 1..n in closed form (``controller_fmu/src/ct_sampler.c`` too).
+
+        With theta_j = q_1 + ... + q_j, column c of dJv_i/dq_k is column max(c, k)
+        of Jv_i turned by 90 degrees, ``(-J[1], J[0])``: d(sin theta_j)/dq_k =
+        cos theta_j for k <= j.  Then dM/dq_k = sum_i m_i (dJ^T J + J^T dJ); the
+        rotational part of M is constant.  Links i < k do not depend on q_k.
+        """
+        n = len(self.masses)
+        result = [np.zeros((n, n)) for _ in range(n)]
+        for i, jac in enumerate(self.jacobians(q)):
+            for k in range(i + 1):
+                later = np.maximum(np.arange(n), k)
+                turned = np.stack([-jac[1, later], jac[0, later]])
+                x = self.masses[i] * (turned.T @ jac)
+                result[k] += x + x.T
+        return result
+
     def coriolis_torque(self, q: NDArray[np.float64], qd: NDArray[np.float64]) -> NDArray:
-        """Return C(q, qd) qd = dM/dt qd - 1/2 d(qd^T M qd)/dq, dM/dq by central differences."""
-        n = len(q)
-        dm = []
-        for k in range(n):
-            step = np.zeros(n)
-            step[k] = DIFFERENCE_STEP
-            dm.append((self.mass_matrix(q + step) - self.mass_matrix(q - step)) / (2 * step[k]))
+        """Return C(q, qd) qd = dM/dt qd - 1/2 d(qd^T M qd)/dq, dM/dq in closed form."""
+        dm = self.mass_matrix_derivatives(q)
         m_dot = sum(d * v for d, v in zip(dm, qd, strict=True))
         return m_dot @ qd - 0.5 * np.array([qd @ d @ qd for d in dm])
 

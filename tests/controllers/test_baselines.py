@@ -53,7 +53,7 @@ def test_nominal_arm_matches_the_c_model(q):
     q, qd = np.array(q), np.array([0.8, -1.3])
     m, c, g = two_link_reference(q, qd, parameters)
     np.testing.assert_allclose(arm.mass_matrix(q), m, rtol=1e-12)
-    np.testing.assert_allclose(arm.coriolis_torque(q, qd), c, rtol=1e-6, atol=1e-9)
+    np.testing.assert_allclose(arm.coriolis_torque(q, qd), c, rtol=1e-12, atol=1e-14)
     np.testing.assert_allclose(arm.gravity_torque(q), g, rtol=1e-12)
 
 
