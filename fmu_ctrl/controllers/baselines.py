@@ -28,6 +28,7 @@ from numpy.typing import NDArray
 from fmu_ctrl.controllers.nussbaum_pid import ControlTerms, Floats, Vector, as_floats
 from fmu_ctrl.exceptions import InputError
 
+
 class KnownSignPID:
     """Linked-gain PID ``u_i = d_i K Psi_i`` with the control directions d_i known.
 
