@@ -162,26 +162,26 @@ int main(int argc, char **argv)
     s.p.phase = read_doubles(in, n);
     s.p.offset = read_doubles(in, n);
     s.p.zeta_dead_zone = read_doubles(in, 1)[0];
-    s.period = h;
-    s.max_abs_u = read_doubles(in, 1)[0];
-    s.max_zeta = read_doubles(in, 1)[0];
-    s.delay = read_int(in);
-    s.advance = 1;
+    s.io.period = h;
+    s.io.max_abs_u = read_doubles(in, 1)[0];
+    s.io.max_zeta = read_doubles(in, 1)[0];
+    s.io.delay = read_int(in);
+    s.io.advance = 1;
     xi = read_doubles(in, n + nodes + 1);
     fclose(in);
 
     y = calloc((size_t)n_y, sizeof(double));
     u = calloc((size_t)n, sizeof(double));
-    s.q = y;
-    s.qd = y + n;
-    s.u_out = u;
-    s.u_held = calloc((size_t)n, sizeof(double));
-    s.xi = xi;
-    s.dxi = calloc((size_t)(n + nodes + 1), sizeof(double));
-    s.terms = calloc((size_t)NPID_TERMS(n), sizeof(double));
+    s.io.q = y;
+    s.io.qd = y + n;
+    s.io.u_out = u;
+    s.io.u_held = calloc((size_t)n, sizeof(double));
+    s.io.xi = xi;
+    s.io.dxi = calloc((size_t)(n + nodes + 1), sizeof(double));
+    s.io.terms = calloc((size_t)NPID_TERMS(n), sizeof(double));
     s.scratch = calloc((size_t)NPID_SCRATCH(n, nodes), sizeof(double));
-    s.measured = y;
-    s.n_measured = n_y;
+    s.io.measured = y;
+    s.io.n_measured = n_y;
     columns = 1 + NPID_TERMS(n) + n_y;
     rows = calloc((size_t)((steps / record_every + 2) * columns), sizeof(double));
 
@@ -215,7 +215,7 @@ int main(int argc, char **argv)
                 return 1;
             }
             if (k == steps) {
-                s.advance = 0;
+                s.io.advance = 0;
             }
             code = npid_sample(&s, t);
             if (set_real(c, vr_u, (size_t)n, u) > 1) {
@@ -225,7 +225,7 @@ int main(int argc, char **argv)
             if (k % record_every == 0) {
                 double *row = rows + recorded * columns;
                 row[0] = t;
-                memcpy(row + 1, s.terms, sizeof(double) * (size_t)NPID_TERMS(n));
+                memcpy(row + 1, s.io.terms, sizeof(double) * (size_t)NPID_TERMS(n));
                 memcpy(row + 1 + NPID_TERMS(n), y, sizeof(double) * (size_t)n_y);
                 recorded++;
                 for (i = 0; i < n; i++) {

@@ -1,20 +1,13 @@
 /*
- * npid_sampler.c - one sample of the Nussbaum PID for the Python master
+ * npid_sampler.c - the samplers' shared core and the Nussbaum PID's sampler
  * (see npid_sampler.h).  The order is SampledRun's: refuse a non-finite
- * measurement, compute u (the paper's law, or the deployment layer's
- * command), apply it (or the held one), check the command and zeta limits,
- * then step xi.
+ * measurement, compute u (the law's, or the deployment layer's command),
+ * apply it (or the held one), check the command and zeta limits, then step xi.
  */
 #include <math.h>
 #include <stddef.h>
 
 #include "npid_sampler.h"
-
-#if defined(_WIN32)
-#define NPID_EXPORT __declspec(dllexport)
-#else
-#define NPID_EXPORT __attribute__((visibility("default")))
-#endif
 
 int npid_finite_all(const double *v, int n)
 {
@@ -28,43 +21,70 @@ int npid_finite_all(const double *v, int n)
     return 1;
 }
 
-NPID_EXPORT int npid_sample(NpidSampler *s, double t)
+int npid_sampler_run(NpidSamplerIo *io, const NpidSamplerLaw *law, void *sampler, double t)
 {
-    const int n = s->p.joints;
-    const double *u = s->terms + NPID_T_U(n);
+    const int n = law->joints;
+    const double *u = io->terms + NPID_T_U(n);
     int i, status = NPID_OK;
 
-    if (!npid_finite_all(s->q, n) || !npid_finite_all(s->qd, n) ||
-        !npid_finite_all(s->measured, s->n_measured)) {
+    if (!npid_finite_all(io->q, n) || !npid_finite_all(io->qd, n) ||
+        !npid_finite_all(io->measured, io->n_measured)) {
         return NPID_NONFINITE_MEASUREMENT;
     }
-    npid_reference(&s->p, t, s->terms + NPID_T_Q_REF(n), s->terms + NPID_T_QD_REF(n));
-    if (s->deployment != NULL) {
-        npid_deploy(&s->p, s->deployment, s->deployed, s->period, t, s->xi, s->q, s->qd,
-                    s->terms, s->dxi, s->scratch);
-    } else {
-        npid_evaluate(&s->p, s->xi, s->q, s->qd, s->terms, s->dxi, s->scratch);
-    }
+    npid_reference(law->reference, t, io->terms + NPID_T_Q_REF(n), io->terms + NPID_T_QD_REF(n));
+    law->command(sampler, t);
     for (i = 0; i < n; i++) {
-        if (s->delay) {
-            s->u_out[i] = s->u_held[i];
-            s->u_held[i] = u[i];
+        if (io->delay) {
+            io->u_out[i] = io->u_held[i];
+            io->u_held[i] = u[i];
         } else {
-            s->u_out[i] = u[i];
+            io->u_out[i] = u[i];
         }
-        if (!(-s->max_abs_u <= u[i] && u[i] <= s->max_abs_u)) { /* NaN fails both */
+        if (!(-io->max_abs_u <= u[i] && u[i] <= io->max_abs_u)) { /* NaN fails both */
             status = NPID_U_EXCEEDED;
         }
     }
-    if (status == NPID_OK && !(fabs(s->xi[n + s->p.nodes]) <= s->max_zeta)) {
+    if (status == NPID_OK && law->zeta >= 0 && !(fabs(io->xi[law->zeta]) <= io->max_zeta)) {
         status = NPID_ZETA_EXCEEDED;
     }
-    if (status == NPID_OK && s->advance) {
-        if (s->deployment != NULL) {
-            npid_deploy_advance(&s->p, s->deployment, s->period, s->xi, s->dxi);
+    if (status == NPID_OK && io->advance) {
+        if (law->advance != NULL) {
+            law->advance(sampler);
         } else {
-            npid_advance(npid_state_size(&s->p), s->period, s->xi, s->dxi);
+            npid_advance(law->state, io->period, io->xi, io->dxi);
         }
     }
     return status;
+}
+
+/* The paper's law, or the deployment layer's command. */
+static void npid_command(void *sampler, double t)
+{
+    NpidSampler *s = sampler;
+    NpidSamplerIo *io = &s->io;
+
+    if (s->deployment != NULL) {
+        npid_deploy(&s->p, s->deployment, s->deployed, io->period, t, io->xi, io->q, io->qd,
+                    io->terms, io->dxi, s->scratch);
+    } else {
+        npid_evaluate(&s->p, io->xi, io->q, io->qd, io->terms, io->dxi, s->scratch);
+    }
+}
+
+static void npid_deployed_advance(void *sampler)
+{
+    NpidSampler *s = sampler;
+
+    npid_deploy_advance(&s->p, s->deployment, s->io.period, s->io.xi, s->io.dxi);
+}
+
+NPID_EXPORT int npid_sample(NpidSampler *s, double t)
+{
+    const int n = s->p.joints;
+    NpidSamplerLaw law = {n, npid_state_size(&s->p), n + s->p.nodes, &s->p, npid_command, NULL};
+
+    if (s->deployment != NULL) {
+        law.advance = npid_deployed_advance;
+    }
+    return npid_sampler_run(&s->io, &law, s, t);
 }

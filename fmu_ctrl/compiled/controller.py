@@ -34,6 +34,7 @@ from fmu_ctrl.compiled.mirrors import (
     NpidDeploymentState,
     NpidParameters,
     NpidSampler,
+    NpidSamplerIo,
     NpidTable,
     check_mirrors,
 )
@@ -55,8 +56,8 @@ EQUATION_SOURCES = ("npid_deployment.c", "npid_deployment.h", "nussbaum_pid.c", 
 SAMPLER_SOURCES = ("npid_sampler.c", "npid_sampler.h")
 #: The continuous-time law of continuous mode (fmu_ctrl/sim/continuous_compiled.py).
 LAW_SOURCES = ("npid_law.c", "npid_law.h")
-#: The known-sign PID baseline's sampler (fmu_ctrl/compiled/known_sign.py).
-KNOWN_SIGN_SOURCES = ("kps_sampler.c", "kps_sampler.h")
+#: The baselines' samplers (fmu_ctrl/compiled/known_sign.py, computed_torque.py).
+BASELINE_SOURCES = ("kps_sampler.c", "kps_sampler.h", "ct_sampler.c", "ct_sampler.h")
 #: Whole chunks of the sampled loop (fmu_ctrl/compiled/loop.py).
 LOOP_SOURCES = ("npid_loop.c", "npid_loop.h")
 #: The sign-switching PID's equations and its sampler glue (fmu_ctrl/compiled/switching.py).
@@ -65,7 +66,7 @@ SWITCHING_EQUATION_SOURCES = ("sign_switching.c", "sign_switching.h", "switching
 SWITCHING_SAMPLER_SOURCES = ("ssw_sampler.c", "ssw_sampler.h")
 
 
-#: Return codes of ``npid_sample``.
+#: Return codes of the samplers (``npid_sampler_run``).
 OK, NONFINITE_MEASUREMENT, U_EXCEEDED, ZETA_EXCEEDED = 0, 1, 2, 3
 
 
@@ -73,7 +74,7 @@ def source_files() -> list[Path]:
     """Return the C files the shared library is built from, sorted by name."""
     src = controller_sources().src
     names = (*EQUATION_SOURCES, *SAMPLER_SOURCES, *LAW_SOURCES, *SWITCHING_EQUATION_SOURCES,
-             *SWITCHING_SAMPLER_SOURCES, *KNOWN_SIGN_SOURCES, *LOOP_SOURCES)  # fmt: skip
+             *SWITCHING_SAMPLER_SOURCES, *BASELINE_SOURCES, *LOOP_SOURCES)  # fmt: skip
     return sorted(src / name for name in names)
 
 
@@ -138,11 +139,21 @@ def load_library() -> ctypes.CDLL:
     """
     path = library_path()
     if path not in _LIBRARIES:
-        library = ctypes.CDLL(str(path))
-        library.npid_sample.argtypes = [POINTER(NpidSampler), c_double]
-        library.npid_sample.restype = c_int
-        _LIBRARIES[path] = library
+        _LIBRARIES[path] = ctypes.CDLL(str(path))
     return _LIBRARIES[path]
+
+
+def typed_function(name: str, mirror: type[ctypes.Structure], *more: Any) -> Any:
+    """Return the library's function `name`, typed ``(mirror *, *more) -> int``.
+
+    Raises
+    ------
+    BuildError
+        If the library cannot be built or a mirror or constant differs from C.
+    """
+    function = getattr(load_library(), name)
+    function.argtypes, function.restype = [POINTER(mirror), *more], c_int
+    return function
 
 
 def doubles(values: list[float] | int) -> ctypes.Array:
@@ -200,6 +211,12 @@ def reference_fields(reference: Reference) -> tuple[dict[str, Any], dict[str, An
 class CompiledController:
     """A sampled Nussbaum PID in C: the state lives in C arrays, one call per sample.
 
+    The other controllers' C twins are subclasses that name their sample
+    function and mirror (:attr:`sample_function`, :attr:`sampler_type`) and
+    give their own fields (:meth:`law_fields`) and array lengths
+    (:meth:`array_sizes`); the shared part of every sampler (``NpidSamplerIo``)
+    is made here, so the loops drive them all alike.
+
     Parameters
     ----------
     controller : NussbaumPID
@@ -217,6 +234,11 @@ class CompiledController:
     gain_bound : float
         With `deployment`: the bound on K its guard enforces (``math.inf``: none).
 
+    Raises
+    ------
+    ValueError
+        For a deployment layer on a controller that has none.
+
     Attributes
     ----------
     terms : ctypes array
@@ -226,9 +248,12 @@ class CompiledController:
         The command applied to the plant by the last sample.
     """
 
+    #: The C sample function, the mirror of its sampler, whether it takes a deployment layer.
+    sample_function, sampler_type, deploys = "npid_sample", NpidSampler, True
+
     def __init__(
         self,
-        controller: NussbaumPID,
+        controller: Any,
         reference: Reference,
         period: float,
         max_abs_u: float,
@@ -237,26 +262,36 @@ class CompiledController:
         deployment: Deployment | None = None,
         gain_bound: float = math.inf,
     ) -> None:
-        n, nodes = controller.joints, controller.rbf.nodes
+        if deployment is not None and not self.deploys:
+            raise ValueError(f"{type(controller).__name__} has no deployment layer")
+        n = controller.joints
         self.joints = n
+        self._sample = typed_function(self.sample_function, self.sampler_type, c_double)
         self._library = load_library()
-        # The arrays are kept as attributes: the C struct only points at them.
-        parameters, self._arrays = npid_parameters(controller, reference)
+        # The arrays are kept as attributes: the C structs only point at them.
+        self._arrays: dict[str, Any] = {}
         self.q, self.qd = doubles(n), doubles(n)
         self.u, self.u_held = doubles(n), doubles(n)
-        self.xi = doubles(controller.initial_state().tolist())
-        self.dxi, self.terms = doubles(len(self.xi)), doubles(terms_size(n))
-        self._scratch = doubles(scratch_size(n, nodes))
-        self._sampler = NpidSampler(
-            parameters, period, max_abs_u, max_zeta, int(delay), 1,
-            self.q, self.qd, self.u, self.u_held, self.xi, self.dxi, self.terms, self._scratch,
-            self.q, 0,
-        )  # fmt: skip
+        state, terms = self.array_sizes(controller)
+        self.xi, self.dxi = doubles(controller.initial_state().tolist()), doubles(state)
+        self.terms = doubles(terms)
+        io = NpidSamplerIo(period, max_abs_u, max_zeta, int(delay), 1, self.q, self.qd, self.u,
+                           self.u_held, self.xi, self.dxi, self.terms, self.q, 0)  # fmt: skip
+        self._sampler = self.sampler_type(io, *self.law_fields(controller, reference))
         self.deployed: NpidDeploymentState | None = None
         if deployment is not None:
             self._deploy(deployment, gain_bound)
         self._pointer = byref(self._sampler)
-        self._sample = self._library.npid_sample
+
+    def array_sizes(self, controller: Any) -> tuple[int, int]:
+        """Return the lengths of xi and of the terms array."""
+        return controller.state_size, terms_size(controller.joints)
+
+    def law_fields(self, controller: Any, reference: Reference) -> tuple:
+        """Return the sampler's fields after ``io``, keeping what they point at alive."""
+        parameters, self._arrays = npid_parameters(controller, reference)
+        self._scratch = doubles(scratch_size(controller.joints, controller.rbf.nodes))
+        return parameters, self._scratch
 
     def _deploy(self, deployment: Deployment, gain_bound: float) -> None:
         """Give the sampler the deployment layer, its parameters and its zeroed state."""
@@ -297,7 +332,8 @@ class CompiledController:
     def handover(self) -> tuple[int, int, ctypes._Pointer]:
         """Return what a C loop calls: the sample function, its sampler, the advance flag."""
         sampler = self._sampler
-        advance = c_int.from_address(ctypes.addressof(sampler) + type(sampler).advance.offset)
+        at = ctypes.addressof(sampler) + type(sampler).io.offset + NpidSamplerIo.advance.offset
+        advance = c_int.from_address(at)
         return (ctypes.cast(self._sample, ctypes.c_void_p).value, ctypes.addressof(sampler),
                 ctypes.pointer(advance))  # fmt: skip
 
@@ -314,19 +350,18 @@ class CompiledController:
         not finite, as the Python loop refuses them.
         """
         self._measured = (q, qd, measured)  # kept alive while C points at them
-        self._sampler.q = ctypes.cast(q, Doubles)
-        self._sampler.qd = ctypes.cast(qd, Doubles)
-        self._sampler.measured = ctypes.cast(measured, Doubles)
-        self._sampler.n_measured = len(measured)
+        io = self._sampler.io
+        io.q, io.qd = ctypes.cast(q, Doubles), ctypes.cast(qd, Doubles)
+        io.measured, io.n_measured = ctypes.cast(measured, Doubles), len(measured)
 
     def write_to(self, u: ctypes.Array) -> None:
         """Write the applied command into another buffer from now on (e.g. the plant's)."""
         self.u = u
-        self._sampler.u_out = ctypes.cast(u, Doubles)
+        self._sampler.io.u_out = ctypes.cast(u, Doubles)
 
     def set_advance(self, advance: bool) -> None:
         """Choose whether a sample also steps the state (off for the last sample)."""
-        self._sampler.advance = int(advance)
+        self._sampler.io.advance = int(advance)
 
     def sample(self, t: float) -> int:
         """Run one sample at time t; return ``OK`` or the code of the limit it broke."""

@@ -3,7 +3,7 @@
 One foreign call runs many control steps: the plant FMU's ``fmi2GetReal``,
 ``fmi2SetReal`` and ``fmi2DoStep`` called through the function pointers that
 :func:`fmu_ctrl.fmu.raw_fmi.loop_handover` hands over, the compiled
-controller's sample (``npid_sample`` or ``ssw_sample``), the velocity
+controller's sample (``npid_sample``, ``ssw_sample``, ``kps_sample`` or ``ct_sample``), the velocity
 estimator, the results rows written into a buffer and every per-step limit
 check.  The Python side empties the buffer into the recorder and does what
 needs Python between chunks (the wall-time limit, the watchdog's beats,
@@ -15,9 +15,9 @@ position is written down twice.
 from __future__ import annotations
 
 import ctypes
-from ctypes import POINTER, c_int, c_long, c_uint, c_void_p
+from ctypes import POINTER, c_long, c_uint, c_void_p
 
-from fmu_ctrl.compiled.controller import CompiledController, doubles, load_library
+from fmu_ctrl.compiled.controller import CompiledController, doubles, typed_function
 from fmu_ctrl.compiled.layout import Doubles, term_offsets
 from fmu_ctrl.compiled.mirrors import BEAT, NpidLoop
 from fmu_ctrl.fmu.raw_fmi import LoopHandover
@@ -33,20 +33,6 @@ FIRST_CHUNK, CHUNK_SECONDS, MAX_CHUNK = 64, 0.005, 1 << 20
 BEAT_SECONDS, MAX_BEAT_EVERY = 0.001, 4096
 #: Rows the buffer holds; a chunk stops early when it is full.
 ROW_CAPACITY = 1024
-
-
-def load_loop_library() -> ctypes.CDLL:
-    """Return the controller library with ``npid_loop_run`` typed (its mirror checked by then).
-
-    Raises
-    ------
-    BuildError
-        If the library cannot be built or a mirror differs from its header.
-    """
-    library = load_library()
-    library.npid_loop_run.argtypes = [POINTER(NpidLoop), c_long]
-    library.npid_loop_run.restype = c_int
-    return library
 
 
 def address(array: ctypes.Array, index: int = 0) -> int:
@@ -87,7 +73,6 @@ class ChunkLoop:
         grid: dict,
         estimator: tuple[str | None, float],
     ) -> None:
-        self._library = load_loop_library()
         h, n = handover, compiled.joints
         kind, decay = estimator
         self.q_previous, self.qd_estimate = doubles(n), doubles(n)
@@ -104,7 +89,7 @@ class ChunkLoop:
             step=grid["period"] / grid["substeps"], substeps=grid["substeps"],
             total=grid["total"], record_every=grid["record_every"],
         )  # fmt: skip
-        self._run = self._library.npid_loop_run
+        self._run = typed_function("npid_loop_run", NpidLoop, c_long)
 
     def sources(self, compiled: CompiledController, handover: LoopHandover) -> dict[str, int]:
         """Return the address each results column is copied from, by column name."""

@@ -3,9 +3,11 @@
 The one place the C layouts are written down on the Python side: the structs of
 ``controller_fmu/src`` (``nussbaum_pid.h``, ``npid_table.h``, ``npid_deployment.h``,
 ``npid_sampler.h``, ``sign_switching.h``, ``ssw_sampler.h``, ``npid_law.h``,
-``npid_loop.h``, ``kps_sampler.h``) and the numbers C and Python both use.  :func:`check_mirrors`
-has the C compiler compare every field's offset, every struct's size, the terms
-array's positions and those numbers with the headers
+``npid_loop.h``, ``kps_sampler.h``, ``ct_sampler.h``) and the numbers C and Python
+both use.  Each mirror is made from one line of declarations in C order
+(:data:`DECLARATIONS`, read by :func:`mirror`), so a struct is written once here.
+:func:`check_mirrors` has the C compiler compare every field's offset, every
+struct's size, the terms array's positions and those numbers with the headers
 (:mod:`fmu_ctrl.compiled.layout`); :func:`fmu_ctrl.compiled.controller.library_path`
 runs it whenever it hands out the library, so nothing is used unchecked (the
 result is cached: the compiler runs once per change of either side).
@@ -38,240 +40,88 @@ C_CONSTANTS: dict[str, int] = {
 BEAT = ctypes.CFUNCTYPE(c_int, c_long)
 
 
-class NpidTable(Structure):
-    """Mirror of ``NpidTable`` in ``npid_table.h``: a table reference's spline."""
+#: The field types a declaration names (a mirror's name, or its name and ``*``, too).
+FIELD_TYPES: dict[str, object] = {
+    "int": c_int, "long": c_long, "double": c_double, "size_t": c_size_t, "void*": c_void_p,
+    "double*": Doubles, "int*": POINTER(c_int), "long*": POINTER(c_long),
+    "uint*": POINTER(c_uint), "void**": POINTER(c_void_p), "NpidBeat": BEAT,
+}  # fmt: skip
 
-    _fields_ = [("pieces", c_int), ("knots", Doubles), ("coefficients", Doubles)]
-
-
-class NpidParameters(Structure):
-    """Mirror of ``NpidParameters`` in ``nussbaum_pid.h``."""
-
-    _fields_ = [
-        ("joints", c_int),
-        ("nodes", c_int),
-        ("nussbaum", c_int),
-        ("gamma", c_double),
-        ("k_delta", c_double),
-        ("alpha", c_double),
-        ("adaptation_gain", c_double),
-        ("sigma", c_double),
-        ("centres", Doubles),
-        ("width", c_double),
-        ("amplitude", Doubles),
-        ("omega", Doubles),
-        ("phase", Doubles),
-        ("offset", Doubles),
-        ("zeta_dead_zone", c_double),
-        ("table", POINTER(NpidTable)),
-    ]
-
-
-class NpidDeployment(Structure):
-    """Mirror of ``NpidDeployment`` in ``npid_deployment.h`` (0 = a bound not given)."""
-
-    _fields_ = [
-        ("gain_bound", c_double),
-        ("u_max", Doubles),
-        ("rate_max", Doubles),
-        ("anti_windup", c_int),
-        ("discretization", c_int),
-        ("zeta_leak", c_double),
-        ("zeta_rate_max", c_double),
-        ("zeta_torque_scale", c_double),
-        ("zeta_dead_zone", c_double),
-        ("freeze_release", c_double),
-        ("soft_start", c_double),
-    ]
-
-
-class NpidDeploymentState(Structure):
-    """Mirror of ``NpidDeploymentState`` in ``npid_deployment.h``."""
-
-    _fields_ = [
-        ("u_last", Doubles),
-        ("e_last", Doubles),
-        ("has_e_last", c_int),
-        ("integrated", POINTER(c_int)),
-        ("guard_engaged", c_int),
-        ("psi_sq_at_guard", c_double),
-        ("u_cmd", Doubles),
-        ("at_limit", Doubles),
-        ("guard", c_double),
-        ("k_applied", c_double),
-        ("steps", c_long),
-        ("guard_steps", c_long),
-        ("saturated", POINTER(c_long)),
-        ("rate_limited", POINTER(c_long)),
-    ]
+#: Each struct's fields in C order, as ``type name, name; type name`` (``double*`` for
+#: ``const double *``, ``void*`` for a function pointer C calls); the order of the entries is
+#: the order the mirrors are made in (a struct after the structs it holds).
+DECLARATIONS: dict[str, str] = {
+    "NpidTable": "int pieces; double* knots, coefficients",
+    "NpidParameters": "int joints, nodes, nussbaum; double gamma, k_delta, alpha, "
+    "adaptation_gain, sigma; double* centres; double width; double* amplitude, omega, phase, "
+    "offset; double zeta_dead_zone; NpidTable* table",
+    "NpidDeployment": "double gain_bound; double* u_max, rate_max; int anti_windup, "
+    "discretization; double zeta_leak, zeta_rate_max, zeta_torque_scale, zeta_dead_zone, "
+    "freeze_release, soft_start",
+    "NpidDeploymentState": "double* u_last, e_last; int has_e_last; int* integrated; "
+    "int guard_engaged; double psi_sq_at_guard; double* u_cmd, at_limit; double guard, "
+    "k_applied; long steps, guard_steps; long* saturated, rate_limited",
+    "NpidSamplerIo": "double period, max_abs_u, max_zeta; int delay, advance; double* q, qd, "
+    "u_out, u_held, xi, dxi, terms, measured; int n_measured",
+    "NpidSampler": "NpidSamplerIo io; NpidParameters p; double* scratch; "
+    "NpidDeployment* deployment; NpidDeploymentState* deployed",
+    "SswParameters": "int joints; double gamma, gain, ratio, time_constant, threshold, "
+    "threshold_growth",
+    "SswSampler": "NpidSamplerIo io; SswParameters p; NpidParameters reference; int started; "
+    "NpidDeployment* deployment; NpidDeploymentState* deployed",
+    "KpsSampler": "NpidSamplerIo io; double gamma, gain; double* directions; "
+    "NpidParameters reference",
+    "CtSampler": "NpidSamplerIo io; int joints; double* masses, lengths, centres, inertias, "
+    "friction; double gravity; double* kappa_inverse; double kp, kd; double* omega_sq, offset; "
+    "NpidParameters reference; double* scratch",
+    "NpidLaw": "NpidParameters p; double* q, qd, measured; int n_measured; double* u_out, "
+    "terms, scratch",
+    "NpidLoop": "void* component, get_real, set_real, do_step; uint* vr_y; size_t n_y; "
+    "double* y; uint* vr_u; size_t n_u; double* u; int torques; void* sample, sampler; "
+    "int* advance; int joints, estimator; double decay; double* q_previous, qd_estimate; "
+    "double period, step; int substeps; long total, record_every; double t; int n_columns; "
+    "void** columns; double* rows; long capacity, count; int q_column, u_column, zeta_column; "
+    "double max_abs_q, max_abs_u, max_zeta; long k; int code, status; double t_failed; "
+    "NpidBeat beat; long beat_every, since_beat; int disturbance_rows; "
+    "double* disturbance_times, disturbance_values, u_plant; double t_input",
+}
 
 
-class NpidSampler(Structure):
-    """Mirror of ``NpidSampler`` in ``npid_sampler.h``."""
-
-    _fields_ = [
-        ("p", NpidParameters),
-        ("period", c_double),
-        ("max_abs_u", c_double),
-        ("max_zeta", c_double),
-        ("delay", c_int),
-        ("advance", c_int),
-        ("q", Doubles),
-        ("qd", Doubles),
-        ("u_out", Doubles),
-        ("u_held", Doubles),
-        ("xi", Doubles),
-        ("dxi", Doubles),
-        ("terms", Doubles),
-        ("scratch", Doubles),
-        ("measured", Doubles),
-        ("n_measured", c_int),
-        ("deployment", POINTER(NpidDeployment)),
-        ("deployed", POINTER(NpidDeploymentState)),
-    ]
+def fields_of(declarations: str) -> list[tuple[str, object]]:
+    """Return the ctypes ``_fields_`` of one line of :data:`DECLARATIONS`."""
+    fields = []
+    for declaration in declarations.split(";"):
+        kind, names = declaration.split(maxsplit=1)
+        field_type = FIELD_TYPES[kind]
+        fields += [(name.strip(), field_type) for name in names.split(",")]
+    return fields
 
 
-class SswParameters(Structure):
-    """Mirror of ``SswParameters`` in ``sign_switching.h``."""
-
-    _fields_ = [
-        ("joints", c_int),
-        ("gamma", c_double),
-        ("gain", c_double),
-        ("ratio", c_double),
-        ("time_constant", c_double),
-        ("threshold", c_double),
-        ("threshold_growth", c_double),
-    ]
+def mirror(name: str) -> type[Structure]:
+    """Return the mirror of C struct `name`, and let later declarations name it (and a pointer)."""
+    structure = type(name, (Structure,), {"_fields_": fields_of(DECLARATIONS[name]),
+                                          "__doc__": f"Mirror of C ``{name}``."})  # fmt: skip
+    FIELD_TYPES[name], FIELD_TYPES[f"{name}*"] = structure, POINTER(structure)
+    return structure
 
 
-class SswSampler(Structure):
-    """Mirror of ``SswSampler`` in ``ssw_sampler.h``."""
-
-    _fields_ = [
-        ("p", SswParameters),
-        ("reference", NpidParameters),
-        ("period", c_double),
-        ("max_abs_u", c_double),
-        ("delay", c_int),
-        ("advance", c_int),
-        ("started", c_int),
-        ("q", Doubles),
-        ("qd", Doubles),
-        ("u_out", Doubles),
-        ("u_held", Doubles),
-        ("xi", Doubles),
-        ("dxi", Doubles),
-        ("terms", Doubles),
-        ("measured", Doubles),
-        ("n_measured", c_int),
-        ("deployment", POINTER(NpidDeployment)),
-        ("deployed", POINTER(NpidDeploymentState)),
-    ]
-
-
-class NpidLaw(Structure):
-    """Mirror of ``NpidLaw`` in ``npid_law.h`` (checked against it before the law is used)."""
-
-    _fields_ = [
-        ("p", NpidParameters),
-        ("q", Doubles),
-        ("qd", Doubles),
-        ("measured", Doubles),
-        ("n_measured", c_int),
-        ("u_out", Doubles),
-        ("terms", Doubles),
-        ("scratch", Doubles),
-    ]
-
-
-class NpidLoop(Structure):
-    """Mirror of ``NpidLoop`` in ``npid_loop.h``."""
-
-    _fields_ = [
-        ("component", c_void_p),
-        ("get_real", c_void_p),
-        ("set_real", c_void_p),
-        ("do_step", c_void_p),
-        ("vr_y", POINTER(c_uint)),
-        ("n_y", c_size_t),
-        ("y", Doubles),
-        ("vr_u", POINTER(c_uint)),
-        ("n_u", c_size_t),
-        ("u", Doubles),
-        ("torques", c_int),
-        ("sample", c_void_p),
-        ("sampler", c_void_p),
-        ("advance", POINTER(c_int)),
-        ("joints", c_int),
-        ("estimator", c_int),
-        ("decay", c_double),
-        ("q_previous", Doubles),
-        ("qd_estimate", Doubles),
-        ("period", c_double),
-        ("step", c_double),
-        ("substeps", c_int),
-        ("total", c_long),
-        ("record_every", c_long),
-        ("t", c_double),
-        ("n_columns", c_int),
-        ("columns", POINTER(c_void_p)),
-        ("rows", Doubles),
-        ("capacity", c_long),
-        ("count", c_long),
-        ("q_column", c_int),
-        ("u_column", c_int),
-        ("zeta_column", c_int),
-        ("max_abs_q", c_double),
-        ("max_abs_u", c_double),
-        ("max_zeta", c_double),
-        ("k", c_long),
-        ("code", c_int),
-        ("status", c_int),
-        ("t_failed", c_double),
-        ("beat", BEAT),
-        ("beat_every", c_long),
-        ("since_beat", c_long),
-        ("disturbance_rows", c_int),
-        ("disturbance_times", Doubles),
-        ("disturbance_values", Doubles),
-        ("u_plant", Doubles),
-        ("t_input", c_double),
-    ]
-
-
-class KpsSampler(Structure):
-    """Mirror of ``KpsSampler`` in ``kps_sampler.h``."""
-
-    _fields_ = [
-        ("gamma", c_double),
-        ("gain", c_double),
-        ("directions", Doubles),
-        ("reference", NpidParameters),
-        ("period", c_double),
-        ("max_abs_u", c_double),
-        ("max_zeta", c_double),
-        ("delay", c_int),
-        ("advance", c_int),
-        ("q", Doubles),
-        ("qd", Doubles),
-        ("u_out", Doubles),
-        ("u_held", Doubles),
-        ("xi", Doubles),
-        ("dxi", Doubles),
-        ("terms", Doubles),
-        ("measured", Doubles),
-        ("n_measured", c_int),
-    ]
-
+NpidTable = mirror("NpidTable")
+NpidParameters = mirror("NpidParameters")
+NpidDeployment = mirror("NpidDeployment")
+NpidDeploymentState = mirror("NpidDeploymentState")
+NpidSamplerIo = mirror("NpidSamplerIo")
+NpidSampler = mirror("NpidSampler")
+SswParameters = mirror("SswParameters")
+SswSampler = mirror("SswSampler")
+KpsSampler = mirror("KpsSampler")
+CtSampler = mirror("CtSampler")
+NpidLaw = mirror("NpidLaw")
+NpidLoop = mirror("NpidLoop")
 
 #: Every mirror with its C name, and the headers that declare them all.
-MIRRORS: tuple[Mirror, ...] = tuple(
-    (mirror, mirror.__name__)
-    for mirror in (NpidTable, NpidParameters, NpidDeployment, NpidDeploymentState, NpidSampler,
-                   SswParameters, SswSampler, NpidLaw, NpidLoop, KpsSampler)
-)  # fmt: skip
-HEADERS = ("npid_sampler.h", "ssw_sampler.h", "npid_law.h", "npid_loop.h", "kps_sampler.h")
+MIRRORS: tuple[Mirror, ...] = tuple((FIELD_TYPES[name], name) for name in DECLARATIONS)
+HEADERS = ("npid_sampler.h", "ssw_sampler.h", "npid_law.h", "npid_loop.h", "kps_sampler.h",
+           "ct_sampler.h")  # fmt: skip
 
 
 def check_mirrors(include: Path, cache: Path) -> None:

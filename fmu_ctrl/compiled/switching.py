@@ -15,39 +15,16 @@ mirrors is checked against the C headers (:mod:`fmu_ctrl.compiled.layout`).
 from __future__ import annotations
 
 import ctypes
-import math
-from ctypes import POINTER, c_double, c_int
+from ctypes import c_int
 
-from fmu_ctrl.compiled.controller import (
-    CompiledController,
-    doubles,
-    load_library,
-    reference_fields,
-)
+from fmu_ctrl.compiled.controller import CompiledController, load_library, reference_fields
 from fmu_ctrl.compiled.mirrors import NpidParameters, SswParameters, SswSampler
-from fmu_ctrl.controllers.deployment import Deployment
 from fmu_ctrl.controllers.reference import Reference
 from fmu_ctrl.controllers.sign_switching import SignSwitchingPID, switching_column_names
 from fmu_ctrl.exceptions import BuildError
 
 
-def load_switching_library() -> ctypes.CDLL:
-    """Return the controller library with ``ssw_sample`` typed (its mirrors checked by then).
-
-    Raises
-    ------
-    BuildError
-        If the library cannot be built or a mirror differs from its header.
-    """
-    library = load_library()
-    library.ssw_sample.argtypes = [POINTER(SswSampler), c_double]
-    library.ssw_sample.restype = c_int
-    for sizes in (library.ssw_terms_size, library.ssw_state_size):
-        sizes.argtypes, sizes.restype = [c_int], c_int
-    return library
-
-
-def array_sizes(library: ctypes.CDLL, controller: SignSwitchingPID) -> tuple[int, int]:
+def array_sizes(controller: SignSwitchingPID) -> tuple[int, int]:
     """Return the lengths of xi and of the terms as C lays them out (``SSW_STATE``, ``SSW_TERMS``).
 
     Raises
@@ -55,7 +32,9 @@ def array_sizes(library: ctypes.CDLL, controller: SignSwitchingPID) -> tuple[int
     BuildError
         If C's state length is not the Python controller's.
     """
-    n = controller.joints
+    library, n = load_library(), controller.joints
+    for sizes in (library.ssw_terms_size, library.ssw_state_size):
+        sizes.argtypes, sizes.restype = [c_int], c_int
     state = library.ssw_state_size(n)
     if state != controller.state_size:
         raise BuildError(f"SSW_STATE({n}) is {state} in C, {controller.state_size} in Python")
@@ -80,56 +59,20 @@ def switching_parameters(controller: SignSwitchingPID) -> SswParameters:
 class CompiledSwitchingPID(CompiledController):
     """A sampled sign-switching PID in C: the state lives in C arrays, one call per sample.
 
-    The interface of :class:`~fmu_ctrl.compiled.controller.CompiledController`
-    (its loops run either); ``terms`` holds the Nussbaum PID's terms followed
-    by d and k (the results columns ``direction[i]``, ``switches[i]``).
-
-    Parameters
-    ----------
-    controller : SignSwitchingPID
-    reference : Reference
-    period : float
-        Sample period h (s).
-    max_abs_u : float
-        The scenario's divergence limit on |u|.
-    max_zeta : float
-        Unused: the zeta slot of this controller is always 0.
-    delay : bool
-        Apply the command one sample later.
-    deployment : Deployment or None
-        The deployment layer (None: the law alone).
-    gain_bound : float
-        With `deployment`: the bound on K its guard enforces (``math.inf``: none).
+    Takes the arguments of :class:`~fmu_ctrl.compiled.controller.CompiledController`
+    (its loops run either) with a :class:`SignSwitchingPID`; `max_zeta` is unused (the
+    zeta slot of this controller is always 0).  ``terms`` holds the Nussbaum PID's
+    terms followed by d and k (the results columns ``direction[i]``, ``switches[i]``).
     """
 
-    def __init__(
-        self,
-        controller: SignSwitchingPID,
-        reference: Reference,
-        period: float,
-        max_abs_u: float,
-        max_zeta: float,
-        delay: bool = False,
-        deployment: Deployment | None = None,
-        gain_bound: float = math.inf,
-    ) -> None:
-        del max_zeta  # the zeta slot never leaves 0
-        n = controller.joints
-        self.joints = n
-        self.own_columns = tuple(switching_column_names(n))
-        self._library = load_switching_library()
+    sample_function, sampler_type, deploys = "ssw_sample", SswSampler, True
+
+    def array_sizes(self, controller: SignSwitchingPID) -> tuple[int, int]:
+        """Return ``SSW_STATE(n)`` and ``SSW_TERMS(n)`` (:func:`array_sizes`)."""
+        self.own_columns = tuple(switching_column_names(controller.joints))
+        return array_sizes(controller)
+
+    def law_fields(self, controller: SignSwitchingPID, reference: Reference) -> tuple:
+        """Return the law's parameters, the reference and ``started`` (``SswSampler``)."""
         reference_c, self._arrays = reference_parameters(reference)
-        self.q, self.qd = doubles(n), doubles(n)
-        self.u, self.u_held = doubles(n), doubles(n)
-        state, terms = array_sizes(self._library, controller)
-        self.xi = doubles(controller.initial_state().tolist())
-        self.dxi, self.terms = doubles(state), doubles(terms)
-        self._sampler = SswSampler(
-            switching_parameters(controller), reference_c, period, max_abs_u, int(delay), 1, 0,
-            self.q, self.qd, self.u, self.u_held, self.xi, self.dxi, self.terms, self.q, 0,
-        )  # fmt: skip
-        self.deployed = None
-        if deployment is not None:
-            self._deploy(deployment, gain_bound)
-        self._pointer = ctypes.byref(self._sampler)
-        self._sample = self._library.ssw_sample
+        return switching_parameters(controller), reference_c, 0

@@ -248,8 +248,8 @@ class ComputedTorque:
         self.joints = len(arm.masses)
         self.kappa_inverse = np.linalg.inv(np.asarray(kappa, dtype=float))
         self.kp, self.kd = float(kp), float(kd)
-        self._omega_sq = np.asarray(angular_frequency, dtype=float) ** 2
-        self._offset = np.asarray(offset, dtype=float)
+        self.omega_sq = np.asarray(angular_frequency, dtype=float) ** 2
+        self.offset = np.asarray(offset, dtype=float)
 
     @property
     def state_size(self) -> int:
@@ -272,7 +272,7 @@ class ComputedTorque:
         """Return u, e, e_dot, the proportional and the derivative parts of u."""
         q_, qd_, q_ref_ = np.asarray(q), np.asarray(qd), np.asarray(q_ref)
         e, e_dot = q_ref_ - q_, np.asarray(qd_ref) - qd_
-        qdd_ref = -self._omega_sq * (q_ref_ - self._offset)
+        qdd_ref = -self.omega_sq * (q_ref_ - self.offset)
         m = self.arm.mass_matrix(q_)
         bias = self.arm.coriolis_torque(q_, qd_) + self.arm.gravity_torque(q_)
         bias = bias + np.asarray(self.arm.friction) * qd_

@@ -195,10 +195,10 @@ def python_only_feature(scenario: Scenario) -> str:
     kind, mode = scenario.controller.type, scenario.simulation.mode
     if kind == "sign_switching_pid" and mode == "continuous":
         return "sign_switching_pid in continuous mode (its switch events are located in Python)"
-    if kind == "known_sign_pid" and mode == "continuous":
-        return "known_sign_pid in continuous mode (its C twin is a sampler)"
-    if kind not in ("nussbaum_pid", "sign_switching_pid", "known_sign_pid"):
-        return f"baseline controller ({kind})"
+    if kind in ("known_sign_pid", "computed_torque") and mode == "continuous":
+        return f"{kind} in continuous mode (its C twin is a sampler)"
+    if kind not in ("nussbaum_pid", "sign_switching_pid", "known_sign_pid", "computed_torque"):
+        return f"controller {kind}"
     if scenario.plant.measurement_noise is not None:
         return "measurement noise (plant.measurement_noise)"
     return ""  # a table reference and a disturbance run in C too (docs/theory.md §12)

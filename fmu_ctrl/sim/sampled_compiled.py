@@ -22,6 +22,7 @@ import time
 import numpy as np
 
 from fmu_ctrl.analysis.deployment_setup import deployed_controller
+from fmu_ctrl.compiled.computed_torque import CompiledComputedTorque
 from fmu_ctrl.compiled.controller import (
     NONFINITE_MEASUREMENT,
     OK,
@@ -46,7 +47,7 @@ from fmu_ctrl.compiled.loop import (
     next_chunk,
 )
 from fmu_ctrl.compiled.switching import CompiledSwitchingPID
-from fmu_ctrl.controllers.baselines import KnownSignPID
+from fmu_ctrl.controllers.baselines import ComputedTorque, KnownSignPID
 from fmu_ctrl.controllers.deployment import deployment_column_names
 from fmu_ctrl.controllers.nussbaum_pid import NussbaumPID
 from fmu_ctrl.controllers.sign_switching import SignSwitchingPID
@@ -90,6 +91,7 @@ COMPILED_CONTROLLERS: dict[type, type[CompiledController]] = {
     NussbaumPID: CompiledController,
     SignSwitchingPID: CompiledSwitchingPID,
     KnownSignPID: CompiledKnownSignPID,
+    ComputedTorque: CompiledComputedTorque,
 }
 
 

@@ -7,12 +7,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 from helpers import ROOT
+from helpers.controller_runs import c_terms_differences
 
-from fmu_ctrl.compiled.controller import OK
 from fmu_ctrl.compiled.known_sign import CompiledKnownSignPID
 from fmu_ctrl.controllers.baselines import KnownSignPID
 from fmu_ctrl.exceptions import InputError
-from fmu_ctrl.fmu.plant import open_plant
 from fmu_ctrl.outputs.write import results_csv
 from fmu_ctrl.scenario.scenario import load_scenario
 from fmu_ctrl.sim.master import build_controller, simulate
@@ -48,29 +47,10 @@ def test_every_term_equals_python_at_every_sample(tmp_path, direction, kappa):
     scenario = load_scenario(known_sign(tmp_path, direction, kappa))
     python = build_controller(scenario)
     assert isinstance(python, KnownSignPID)
-    h, n = scenario.simulation.period, scenario.joints
-    compiled = CompiledKnownSignPID(python, scenario.reference, h, np.inf, np.inf)
-    xi = python.initial_state().tolist()
-    worst = 0.0
-    with open_plant(scenario.plant, n, "sampled") as plant:
-        for k in range(400):
-            t = k * h
-            measured = plant.read_outputs()
-            q, qd = measured[:n], measured[n : 2 * n]
-            q_ref, qd_ref = scenario.reference.evaluate_floats(t)
-            terms = python.terms(xi, q, qd, q_ref, qd_ref)
-            compiled.q[:], compiled.qd[:] = q, qd
-            assert compiled.sample(t) == OK
-            c = compiled.terms[:]
-            expected = [*q_ref, *qd_ref, *terms.e, *terms.e_dot, *terms.psi, *terms.u,
-                        *terms.u_p, *terms.u_i, *terms.u_d, terms.zeta, terms.nussbaum,
-                        terms.kappa_delta, terms.effective_gain, terms.psi_hat_norm]  # fmt: skip
-            worst = max(worst, max(abs(a - b) for a, b in zip(c, expected, strict=True)))
-            xi = [a + h * b for a, b in zip(xi, terms.state_derivative.tolist(), strict=True)]
-            np.testing.assert_allclose(compiled.xi[: len(xi)], xi, rtol=0, atol=TOLERANCE)
-            plant.set_inputs(terms.u.tolist())
-            plant.do_step(t, h)
-    assert worst <= TOLERANCE
+    compiled = CompiledKnownSignPID(python, scenario.reference, scenario.simulation.period,
+                                    np.inf, np.inf)  # fmt: skip
+    worst_terms, worst_xi, _ = c_terms_differences(scenario, python, compiled, 400)
+    assert worst_terms <= TOLERANCE and worst_xi <= TOLERANCE
 
 
 @pytest.mark.parametrize(("direction", "kappa"), SIGNS)

@@ -1,7 +1,8 @@
 """The Python controller on the built-in arm, sample by sample: the reference the exported
-controller FMUs are compared with."""
+controller FMUs and the compiled controllers (c_terms_differences) are compared with."""
 
 import json
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -24,25 +25,69 @@ def sampled(tmp_path: Path, base: str = "paper.json") -> Path:
     return path
 
 
+def sampled_loop(scenario, steps: int, h: float, sample: Callable) -> None:
+    """Run the scenario's plant `steps` samples of period `h`; ``sample(t, q, qd)`` returns u."""
+    n = scenario.joints
+    with open_plant(scenario.plant, n, "sampled") as plant:
+        for k in range(steps):
+            t = k * h
+            measured = plant.read_outputs()
+            plant.set_inputs(sample(t, measured[:n], measured[n : 2 * n]))
+            plant.do_step(t, h)
+
+
 def python_run(scenario) -> dict[str, np.ndarray]:
     """q, qd, q_d, qd_d and u of the Python controller at samples 0 .. STEPS - 1."""
     controller = build_controller(scenario)
-    n = scenario.joints
     xi = controller.initial_state().tolist()
     rows: dict[str, list] = {"q": [], "qd": [], "q_d": [], "qd_d": [], "u": []}
-    with open_plant(scenario.plant, n, "sampled") as plant:
-        for k in range(STEPS):
-            t = k * H
-            measured = plant.read_outputs()
-            q, qd = measured[:n], measured[n : 2 * n]
-            q_ref, qd_ref = scenario.reference.evaluate_floats(t)
-            u, dxi = controller.evaluate(xi, q, qd, q_ref, qd_ref)
-            for key, value in zip(rows, (q, qd, q_ref, qd_ref, u), strict=True):
-                rows[key].append(value)
-            xi = [a + H * b for a, b in zip(xi, dxi, strict=True)]
-            plant.set_inputs(u)
-            plant.do_step(t, H)
+
+    def sample(t: float, q: list, qd: list) -> list:
+        nonlocal xi
+        q_ref, qd_ref = scenario.reference.evaluate_floats(t)
+        u, dxi = controller.evaluate(xi, q, qd, q_ref, qd_ref)
+        for key, value in zip(rows, (q, qd, q_ref, qd_ref, u), strict=True):
+            rows[key].append(value)
+        xi = [a + H * b for a, b in zip(xi, dxi, strict=True)]
+        return u
+
+    sampled_loop(scenario, STEPS, H, sample)
     return {key: np.array(value) for key, value in rows.items()}
+
+
+def c_terms_differences(scenario, python, compiled, steps: int) -> tuple[float, float, list]:
+    """Run the Python controller and its C twin side by side on the same measurements.
+
+    The plant takes the Python command; each controller keeps its own state.
+
+    Returns
+    -------
+    tuple
+        The largest difference of any C term from Python's (``NPID_T_*`` order) and of the
+        C state from Python's over the run, and Python's last state.
+    """
+    h = scenario.simulation.period
+    xi = python.initial_state().tolist()
+    worst = [0.0, 0.0]
+
+    def sample(t: float, q: list, qd: list) -> list:
+        nonlocal xi
+        q_ref, qd_ref = scenario.reference.evaluate_floats(t)
+        terms = python.terms(xi, q, qd, q_ref, qd_ref)
+        compiled.q[:], compiled.qd[:] = q, qd
+        assert compiled.sample(t) == 0  # OK
+        expected = [*q_ref, *qd_ref, *terms.e, *terms.e_dot, *terms.psi, *terms.u, *terms.u_p,
+                    *terms.u_i, *terms.u_d, terms.zeta, terms.nussbaum, terms.kappa_delta,
+                    terms.effective_gain, terms.psi_hat_norm]  # fmt: skip
+        c = compiled.terms[: len(expected)]
+        worst[0] = max(worst[0], max(abs(a - b) for a, b in zip(c, expected, strict=True)))
+        assert compiled.u[:] == c[5 * scenario.joints : 6 * scenario.joints]  # no delay
+        xi = [a + h * b for a, b in zip(xi, terms.state_derivative.tolist(), strict=True)]
+        worst[1] = max(worst[1], max(abs(a - b) for a, b in zip(compiled.xi[:], xi, strict=True)))
+        return terms.u.tolist()
+
+    sampled_loop(scenario, steps, h, sample)
+    return worst[0], worst[1], xi
 
 
 def input_signals(run: dict[str, np.ndarray], names: tuple[str, ...]) -> np.ndarray:

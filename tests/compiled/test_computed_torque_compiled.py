@@ -1,0 +1,99 @@
+"""The computed-torque baseline in C (ct_sampler.c) against the Python ComputedTorque: every term
+to 1e-12 at every sample on the two- and three-link arms with a non-diagonal kappa, taken by
+``auto`` in sampled mode, and run by the loop in C."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from helpers import ROOT
+from helpers.controller_runs import c_terms_differences
+
+from fmu_ctrl.compiled.computed_torque import CompiledComputedTorque
+from fmu_ctrl.controllers.baselines import ComputedTorque
+from fmu_ctrl.exceptions import InputError
+from fmu_ctrl.outputs.write import results_csv
+from fmu_ctrl.scenario.scenario import load_scenario
+from fmu_ctrl.sim.master import build_controller, simulate
+from fmu_ctrl.sim.sampled_compiled import PER_STEP_ENV
+
+TOLERANCE = 1e-12
+KAPPAS = {"paper.json": [[1.2, 0.3], [-0.2, 0.9]],
+          "three_link.json": [[1.1, 0.2, 0.0], [-0.3, 0.8, 0.1], [0.1, 0.0, 1.3]]}  # fmt: skip
+
+
+def computed_torque(tmp_path: Path, base: str, implementation="auto", mode="sampled",
+                    **simulation) -> Path:  # fmt: skip
+    doc = json.loads((ROOT / "scenarios" / base).read_text())
+    doc["controller"] = {"type": "computed_torque", "kp": 25.0, "kd": 10.0,
+                         "nominal_parameters": {"m2": 2.3}}  # fmt: skip
+    doc["plant"].update(interface="co_simulation", kappa=KAPPAS[base])
+    doc["simulation"] = {"mode": mode, "period": 1e-3, "stop_time": 1.0, "output_interval": 0.01,
+                         "controller_implementation": implementation, **simulation}  # fmt: skip
+    path = tmp_path / f"computed-torque-{len(list(tmp_path.iterdir()))}.json"
+    path.write_text(json.dumps(doc))
+    return path
+
+
+@pytest.mark.parametrize("base", KAPPAS)
+def test_every_term_equals_python_at_every_sample(tmp_path, base):
+    """Both controllers see the same measurements (the arm moving fast at first)."""
+    scenario = load_scenario(computed_torque(tmp_path, base))
+    python = build_controller(scenario)
+    assert isinstance(python, ComputedTorque)
+    compiled = CompiledComputedTorque(python, scenario.reference, scenario.simulation.period,
+                                      np.inf, np.inf)  # fmt: skip
+    worst_terms, worst_xi, _ = c_terms_differences(scenario, python, compiled, 600)
+    print(f"{base}: largest difference of a term {worst_terms:.3g}")
+    assert worst_terms <= TOLERANCE and worst_xi == 0.0
+
+
+@pytest.mark.parametrize("base", KAPPAS)
+def test_auto_runs_it_compiled_and_the_rows_equal_python(tmp_path, base):
+    runs = {key: simulate(load_scenario(computed_torque(tmp_path, base, key)))
+            for key in ("python", "auto")}  # fmt: skip
+    assert runs["auto"].controller_implementation == "compiled"
+    assert runs["python"].controller_implementation == "python"
+    python, auto = runs["python"].data, runs["auto"].data
+    assert python.dtype.names == auto.dtype.names and len(python) == len(auto) == 101
+    for name in python.dtype.names:
+        np.testing.assert_allclose(auto[name], python[name], rtol=0, atol=TOLERANCE, err_msg=name)
+    assert runs["python"].status == runs["auto"].status == "ok"
+    assert np.max(np.abs(python["u[1]"])) > 1.0  # a command that does something
+
+
+def test_the_loop_in_c_and_the_per_step_loop_write_the_same_csv(tmp_path, monkeypatch):
+    path = computed_torque(tmp_path, "three_link.json", "compiled", substeps=2,
+                           one_sample_delay=True)  # fmt: skip
+    chunks = simulate(load_scenario(path))
+    monkeypatch.setenv(PER_STEP_ENV, "1")
+    steps = simulate(load_scenario(path))
+    assert results_csv(chunks.data) == results_csv(steps.data)
+
+
+def test_a_command_limit_stops_it_at_the_same_step_as_python(tmp_path):
+    ends = {}
+    for implementation in ("python", "compiled"):
+        path = computed_torque(tmp_path, "paper.json", implementation,
+                               limits={"max_abs_u": 20.0})  # fmt: skip
+        result = simulate(load_scenario(path))
+        ends[implementation] = (result.status, result.message, len(result.data))
+    assert ends["python"] == ends["compiled"] and ends["python"][0] == "diverged"
+
+
+def test_compiled_in_continuous_mode_says_it_has_no_c_twin_there(tmp_path):
+    path = computed_torque(tmp_path, "paper.json", "compiled", mode="continuous")
+    doc = json.loads(path.read_text())
+    del doc["simulation"]["period"]
+    doc["plant"]["interface"] = "model_exchange"
+    path.write_text(json.dumps(doc))
+    with pytest.raises(InputError, match="computed_torque in continuous mode"):
+        simulate(load_scenario(path))
+
+
+def test_it_takes_no_deployment_layer(tmp_path):
+    scenario = load_scenario(computed_torque(tmp_path, "paper.json"))
+    with pytest.raises(ValueError, match="ComputedTorque has no deployment layer"):
+        CompiledComputedTorque(build_controller(scenario), scenario.reference, 1e-3, 1.0, 1.0,
+                               deployment=object())  # fmt: skip
