@@ -2,9 +2,12 @@
  * fmi2_sampled.c - what the sampled controller FMUs (fmi2_controller.c, the
  * Nussbaum PID; fmi2_switching.c, the sign-switching PID) share beyond the
  * FMI glue of plant_fmu/src/fmi2_common.c: the capabilities they lack and
- * the status queries of a synchronous fmi2DoStep, the start of every step
- * (the checks of the call, the reference of the sample, the measured q and
- * qd in the law's units) and its end (the command in the plant's units).
+ * the status queries of a synchronous fmi2DoStep, the parameter checks and
+ * set-up of the deployment layer and the mapping, initialisation, and
+ * fmi2DoStep itself: the start of every step (the checks of the call, the
+ * reference of the sample, the measured q and qd in the law's units), the
+ * law's sample (the FMU's hook, sampled_law), the finite checks and the end
+ * (the command in the plant's units).
  *
  * The mapping's unit scales are the FMU's parameters q_scale, qd_scale and
  * u_scale, applied here as the Python master applies them
@@ -24,15 +27,86 @@
 /* A communication point or step size this close (relative) is the expected one. */
 #define TIME_TOLERANCE 1e-9
 
-const char *sampled_bad_mapping(const double *r)
+/* Nothing is computed between samples: outputs change only in fmi2DoStep. */
+void model_initialize(double *r)
 {
+    (void)r;
+}
+
+const char *model_compute(double *r)
+{
+    (void)r;
+    return NULL;
+}
+
+/* Why the parameters cannot run the controller, or NULL: every parameter finite, the law's
+ * own (sampled_bad_law), the layer's bounds >= 0 (0 = none), its anti-windup, the mapping. */
+static const char *bad_parameters(const double *r)
+{
+    const char *bad;
     int i;
 
+    for (i = 0; i < N_VARIABLES; i++) {
+        if (controller_variables[i].causality == CAUSALITY_PARAMETER && !isfinite(r[i])) {
+            return controller_variables[i].name;
+        }
+    }
+    if ((bad = sampled_bad_law(r)) != NULL) {
+        return bad;
+    }
+    for (i = VR_GAIN_GUARD_MARGIN; i < N_VARIABLES; i++) {
+        if (controller_types[i] == MODEL_REAL && r[i] < 0.0) {
+            return controller_variables[i].name;
+        }
+    }
+    if (!(r[VR_ANTI_WINDUP] >= NPID_AW_NONE && r[VR_ANTI_WINDUP] <= NPID_AW_FREEZE)) {
+        return "anti_windup (must be 1, 2 or 3)";
+    }
     for (i = 0; i < N_JOINTS; i++) {
         if (r[VR_Q_SCALE + i] == 0.0 || r[VR_QD_SCALE + i] == 0.0 || r[VR_U_SCALE + i] == 0.0) {
             return "q_scale, qd_scale and u_scale (must be nonzero)";
         }
     }
+    return NULL;
+}
+
+/* The deployment layer's parameters both laws read from r (npid_deployment.h: 0 = a bound
+ * not given; the Euler discretization, the law's hook sets the rest), its state reset. */
+static void set_deployment(SampledData *sd, double *r)
+{
+    NpidDeployment *d = &sd->d;
+    NpidDeploymentState *s = &sd->ds;
+
+    d->u_max = r + VR_U_MAX;
+    d->rate_max = r + VR_RATE_MAX;
+    d->gain_bound =
+        npid_enforced_gain_bound(r[VR_GAIN_GUARD_MARGIN], r[VR_K_MAX], r[VR_GAIN_BOUND]);
+    d->anti_windup = (int)r[VR_ANTI_WINDUP];
+    d->discretization = NPID_EULER;
+    d->soft_start = r[VR_SOFT_START];
+    s->u_last = sd->u_last;
+    s->e_last = sd->e_last;
+    s->integrated = sd->integrated;
+    s->u_cmd = r + VR_U_CMD;
+    s->at_limit = r + VR_U_CMD + N_JOINTS;
+    s->saturated = sd->saturated;
+    s->rate_limited = sd->rate_limited;
+    npid_deployment_reset(N_JOINTS, s);
+}
+
+const char *sampled_exit_initialization(void *instance)
+{
+    Instance *inst = (Instance *)instance;
+    SampledData *sd = (SampledData *)inst->data;
+    const char *bad = bad_parameters(inst->r);
+
+    if (bad != NULL) {
+        return bad;
+    }
+    set_deployment(sd, inst->r);
+    sampled_setup(inst);
+    sd->start_time = inst->time; /* fmi2SetupExperiment's startTime */
+    sd->samples = 0;
     return NULL;
 }
 
@@ -51,7 +125,8 @@ static int scaled_inputs(const Instance *inst, double q[], double qd[])
     return 1;
 }
 
-void sampled_step_end(Instance *inst, double t)
+/* The end of a successful step at sample t: u_plant = u_scale * u, time t + h. */
+static void step_end(Instance *inst, double t)
 {
     const double *u = inst->r + VR_Q_D + NPID_T_U(N_JOINTS);
     int i;
@@ -62,8 +137,15 @@ void sampled_step_end(Instance *inst, double t)
     inst->time = t + inst->r[VR_PERIOD];
 }
 
-fmi2Status sampled_step_begin(Instance *inst, fmi2Real current, fmi2Real step, double *t,
-                              double q[], double qd[])
+/*
+ * The start of fmi2DoStep: the call admitted, the communication point and
+ * step checked against sample k at start + k h, the law's q and qd (the
+ * plant's readings times q_scale, qd_scale) in q, qd and finite, the
+ * reference of sample t (*t) in r[VR_Q_D + NPID_T_Q_REF], r[VR_Q_D +
+ * NPID_T_QD_REF].  fmi2OK, or fmi2Error with the reason logged.
+ */
+static fmi2Status step_begin(Instance *inst, fmi2Real current, fmi2Real step, double *t,
+                             double q[], double qd[])
 {
     const char *fn = "fmi2DoStep";
     double start, h, *terms;
@@ -73,7 +155,8 @@ fmi2Status sampled_step_begin(Instance *inst, fmi2Real current, fmi2Real step, d
     if (!admit_cs(inst, fn, MODE_STEP_COMPLETE)) {
         return fmi2Error;
     }
-    sampled_clock(inst, &start, &samples);
+    start = ((const SampledData *)inst->data)->start_time;
+    samples = ((const SampledData *)inst->data)->samples;
     h = inst->r[VR_PERIOD];
     /* Sample k is at start + k h, as in the Python master (no accumulated drift). */
     *t = start + (double)samples * h;
@@ -100,7 +183,9 @@ fmi2Status sampled_step_begin(Instance *inst, fmi2Real current, fmi2Real step, d
     return fmi2OK;
 }
 
-fmi2Status sampled_step_check(Instance *inst, double t, const double *state, int n_state)
+/* Every output and the n_state values of the next state finite at sample t.  Finite but
+ * extreme inputs can overflow the law (u = NaN): that is fmi2Error, never fmi2OK. */
+static fmi2Status step_check(Instance *inst, double t, const double *state, int n_state)
 {
     size_t i;
     int k;
@@ -118,6 +203,39 @@ fmi2Status sampled_step_check(Instance *inst, double t, const double *state, int
                         "(inputs this large overflow the controller)", k + 1, t);
         }
     }
+    return fmi2OK;
+}
+
+fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
+                      fmi2Real communicationStepSize, fmi2Boolean noSetFMUStatePriorToCurrentPoint)
+{
+    Instance *inst = (Instance *)c;
+    SampledData *sd;
+    const double *state;
+    double t;
+    int n_state;
+    fmi2Status status;
+
+    (void)noSetFMUStatePriorToCurrentPoint;
+    if (inst == NULL) {
+        return fmi2Error;
+    }
+    sd = (SampledData *)inst->data;
+    status = step_begin(inst, currentCommunicationPoint, communicationStepSize, &t, sd->q, sd->qd);
+    if (status != fmi2OK) {
+        return status;
+    }
+    state = sampled_law(inst, t, inst->r[VR_PERIOD], &n_state);
+    if (inst->r[VR_DEPLOYMENT] != 0.0) {
+        inst->r[VR_U_CMD + 2 * N_JOINTS] = sd->ds.guard;
+        inst->r[VR_U_CMD + 2 * N_JOINTS + 1] = sd->ds.k_applied;
+    }
+    status = step_check(inst, t, state, n_state);
+    if (status != fmi2OK) {
+        return status;
+    }
+    sd->samples++;
+    step_end(inst, t);
     return fmi2OK;
 }
 
@@ -182,10 +300,8 @@ fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *
 
     if (s == fmi2LastSuccessfulTime && value != NULL && inst != NULL &&
         admit(inst, "fmi2GetRealStatus", MODE_STEP_COMPLETE | MODE_TERMINATED)) {
-        double start;
-        unsigned long samples;
-        sampled_clock(inst, &start, &samples);
-        *value = start + (double)samples * inst->r[VR_PERIOD];
+        const SampledData *sd = (const SampledData *)inst->data;
+        *value = sd->start_time + (double)sd->samples * inst->r[VR_PERIOD];
         return fmi2OK;
     }
     return no_status(c, "fmi2GetRealStatus");

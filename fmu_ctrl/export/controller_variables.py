@@ -112,7 +112,7 @@ def variable_groups(scenario: Scenario) -> list[tuple[str, list[Variable]]]:
         *output_groups(scenario),
         *controller_parameter_groups(scenario),
         *reference_parameter_groups(scenario),
-        *mapping_groups(scenario),  # before the layer's (fmi2_controller.c checks those >= 0)
+        *mapping_groups(scenario),  # before the layer's (fmi2_sampled.c checks those >= 0)
         *deployment_groups(scenario),
     ]
 

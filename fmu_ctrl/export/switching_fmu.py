@@ -92,7 +92,7 @@ def switching_groups(scenario: Scenario) -> Groups:
         *output_groups(scenario),
         *law_parameter_groups(scenario),
         *reference_parameter_groups(scenario),
-        *mapping_groups(scenario),  # before the layer's (fmi2_switching.c checks those >= 0)
+        *mapping_groups(scenario),  # before the layer's (fmi2_sampled.c checks those >= 0)
         *layer,
     ]
 
