@@ -25,7 +25,7 @@ from operator import sub
 import numpy as np
 from numpy.typing import NDArray
 
-from fmu_ctrl.controllers.nussbaum_pid import ControlTerms, Floats, Vector, as_floats
+from fmu_ctrl.controllers.nussbaum_pid import ControlTerms, Floats, Signal, Vector, as_floats
 from fmu_ctrl.exceptions import InputError
 
 
@@ -90,12 +90,7 @@ class KnownSignPID:
         return u, e + [0.0], e, e_dot, psi
 
     def terms(
-        self,
-        xi: Vector | Floats,
-        q: Vector | Floats,
-        qd: Vector | Floats,
-        q_ref: Vector | Floats,
-        qd_ref: Vector | Floats,
+        self, xi: Signal, q: Signal, qd: Signal, q_ref: Signal, qd_ref: Signal
     ) -> ControlTerms:
         """Return every term of one evaluation, for recording.
 
@@ -282,12 +277,7 @@ class ComputedTorque:
         return self.kappa_inverse @ tau, e, e_dot, u_p, u_d
 
     def terms(
-        self,
-        xi: Vector | Floats,
-        q: Vector | Floats,
-        qd: Vector | Floats,
-        q_ref: Vector | Floats,
-        qd_ref: Vector | Floats,
+        self, xi: Signal, q: Signal, qd: Signal, q_ref: Signal, qd_ref: Signal
     ) -> ControlTerms:
         """Return every term of one evaluation; Psi is the commanded error acceleration."""
         q, qd, q_ref, qd_ref = (as_floats(v) for v in (q, qd, q_ref, qd_ref))

@@ -29,6 +29,8 @@ from fmu_ctrl.controllers.rbf import RBFNetwork
 
 Vector = NDArray[np.float64]
 Floats = list[float]  # what the hot path computes on
+#: A signal :meth:`NussbaumPID.terms` and its twins take: a vector or a list of floats.
+Signal = Vector | Floats
 
 
 @dataclass(frozen=True)
@@ -251,12 +253,7 @@ class NussbaumPID:
         return u, dxi
 
     def terms(
-        self,
-        xi: Vector | Floats,
-        q: Vector | Floats,
-        qd: Vector | Floats,
-        q_ref: Vector | Floats,
-        qd_ref: Vector | Floats,
+        self, xi: Signal, q: Signal, qd: Signal, q_ref: Signal, qd_ref: Signal
     ) -> ControlTerms:
         """Return every term of one evaluation, for recording.
 
@@ -313,6 +310,6 @@ def zeta_drive(psi_sq: float, dead_zone: float) -> float:
     return float(np.maximum(psi_sq - dead_zone * dead_zone, 0.0)) if dead_zone else psi_sq
 
 
-def as_floats(values: Vector | Floats) -> Floats:
+def as_floats(values: Signal) -> Floats:
     """Return a vector as a new list, what :meth:`NussbaumPID.evaluate` takes."""
     return values.tolist() if isinstance(values, np.ndarray) else list(values)

@@ -30,7 +30,7 @@ from operator import sub
 
 import numpy as np
 
-from fmu_ctrl.controllers.nussbaum_pid import ControlTerms, Floats, Vector, as_floats
+from fmu_ctrl.controllers.nussbaum_pid import ControlTerms, Floats, Signal, Vector, as_floats
 
 
 @dataclass(frozen=True)
@@ -177,12 +177,7 @@ class SignSwitchingPID:
         return self.switched(xi, due, q, qd, q_ref, qd_ref) if due else xi
 
     def terms(
-        self,
-        xi: Vector | Floats,
-        q: Vector | Floats,
-        qd: Vector | Floats,
-        q_ref: Vector | Floats,
-        qd_ref: Vector | Floats,
+        self, xi: Signal, q: Signal, qd: Signal, q_ref: Signal, qd_ref: Signal
     ) -> ControlTerms:
         """Return every term of one evaluation; ``N`` is recorded as -d_1, ``extra`` as d and k."""
         xi, q, qd, q_ref, qd_ref = (as_floats(v) for v in (xi, q, qd, q_ref, qd_ref))
