@@ -53,23 +53,16 @@ const char *sampled_bad_law(const double *r)
     if (isnan(npid_nussbaum((int)r[VR_NUSSBAUM], 0.0))) {
         return "nussbaum (must be 1, 2 or 3)";
     }
-    if (!(r[VR_DISCRETIZATION] == NPID_EULER || r[VR_DISCRETIZATION] == NPID_EXACT)) {
-        return "discretization (must be 1 or 2)";
-    }
-    return NULL;
+    return NULL; /* the layer's, the discretization's and the mapping's: fmi2_sampled.c */
 }
 
 static void set_parameters(ControllerData *cd, const double *r)
 {
     NpidParameters *p = &cd->p;
 
-    p->joints = N_JOINTS;
+    sampled_reference_arrays(p, r);
     p->nodes = N_NODES;
     p->centres = r + VR_CENTRE;
-    p->amplitude = r + VR_AMPLITUDE;
-    p->omega = r + VR_OMEGA;
-    p->phase = r + VR_PHASE;
-    p->offset = r + VR_OFFSET;
     p->nussbaum = (int)r[VR_NUSSBAUM];
     p->gamma = r[VR_GAMMA];
     p->k_delta = r[VR_K_DELTA];
@@ -85,18 +78,10 @@ static void set_parameters(ControllerData *cd, const double *r)
 void sampled_setup(Instance *inst)
 {
     ControllerData *cd = (ControllerData *)inst->data;
-    NpidDeployment *d = &cd->sampled.d;
     const double *r = inst->r;
     int i;
 
-    set_parameters(cd, r);
-    /* the layer's parameters beyond those both laws read (fmi2_sampled.c) */
-    d->discretization = (int)r[VR_DISCRETIZATION];
-    d->zeta_leak = r[VR_ZETA_LEAK];
-    d->zeta_rate_max = r[VR_ZETA_RATE_MAX];
-    d->zeta_torque_scale = r[VR_ZETA_TORQUE_SCALE];
-    d->zeta_dead_zone = r[VR_ZETA_DEAD_ZONE];
-    d->freeze_release = r[VR_FREEZE_RELEASE];
+    set_parameters(cd, r); /* the layer's parameters: fmi2_sampled.c */
     for (i = 0; i < N_STATE; i++) {
         cd->xi[i] = 0.0;
     }

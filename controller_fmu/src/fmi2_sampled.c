@@ -62,6 +62,11 @@ static const char *bad_parameters(const double *r)
     if (!(r[VR_ANTI_WINDUP] >= NPID_AW_NONE && r[VR_ANTI_WINDUP] <= NPID_AW_FREEZE)) {
         return "anti_windup (must be 1, 2 or 3)";
     }
+#ifdef VR_DISCRETIZATION
+    if (!(r[VR_DISCRETIZATION] == NPID_EULER || r[VR_DISCRETIZATION] == NPID_EXACT)) {
+        return "discretization (must be 1 or 2)";
+    }
+#endif
     for (i = 0; i < N_JOINTS; i++) {
         if (r[VR_Q_SCALE + i] == 0.0 || r[VR_QD_SCALE + i] == 0.0 || r[VR_U_SCALE + i] == 0.0) {
             return "q_scale, qd_scale and u_scale (must be nonzero)";
@@ -70,8 +75,9 @@ static const char *bad_parameters(const double *r)
     return NULL;
 }
 
-/* The deployment layer's parameters both laws read from r (npid_deployment.h: 0 = a bound
- * not given; the Euler discretization, the law's hook sets the rest), its state reset. */
+/* The deployment layer's parameters from r (npid_deployment.h: 0 = a bound not given), its
+ * state reset.  The Nussbaum PID's FMU has the discretisation and zeta's bounds too (its
+ * description defines VR_DISCRETIZATION); the sign-switching PID's layer has Euler, no zeta. */
 static void set_deployment(SampledData *sd, double *r)
 {
     NpidDeployment *d = &sd->d;
@@ -82,8 +88,17 @@ static void set_deployment(SampledData *sd, double *r)
     d->gain_bound =
         npid_enforced_gain_bound(r[VR_GAIN_GUARD_MARGIN], r[VR_K_MAX], r[VR_GAIN_BOUND]);
     d->anti_windup = (int)r[VR_ANTI_WINDUP];
-    d->discretization = NPID_EULER;
     d->soft_start = r[VR_SOFT_START];
+#ifdef VR_DISCRETIZATION
+    d->discretization = (int)r[VR_DISCRETIZATION];
+    d->zeta_leak = r[VR_ZETA_LEAK];
+    d->zeta_rate_max = r[VR_ZETA_RATE_MAX];
+    d->zeta_torque_scale = r[VR_ZETA_TORQUE_SCALE];
+    d->zeta_dead_zone = r[VR_ZETA_DEAD_ZONE];
+    d->freeze_release = r[VR_FREEZE_RELEASE];
+#else
+    d->discretization = NPID_EULER;
+#endif
     s->u_last = sd->u_last;
     s->e_last = sd->e_last;
     s->integrated = sd->integrated;
@@ -92,6 +107,15 @@ static void set_deployment(SampledData *sd, double *r)
     s->saturated = sd->saturated;
     s->rate_limited = sd->rate_limited;
     npid_deployment_reset(N_JOINTS, s);
+}
+
+void sampled_reference_arrays(NpidParameters *p, const double *r)
+{
+    p->joints = N_JOINTS;
+    p->amplitude = r + VR_AMPLITUDE;
+    p->omega = r + VR_OMEGA;
+    p->phase = r + VR_PHASE;
+    p->offset = r + VR_OFFSET;
 }
 
 const char *sampled_exit_initialization(void *instance)

@@ -59,6 +59,9 @@ const double *sampled_law(Instance *inst, double t, double h, int *n_state);
 
 /* ------------------------------------------------ shared (fmi2_sampled.c) */
 
+/* The built-in reference's fields of p (joints and the cosines' arrays, pointing into r). */
+void sampled_reference_arrays(NpidParameters *p, const double *r);
+
 /* model_info.exit_initialization: check the parameters, set up, start at t = start. */
 const char *sampled_exit_initialization(void *instance);
 

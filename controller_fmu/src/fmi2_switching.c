@@ -60,7 +60,6 @@ void sampled_setup(Instance *inst)
 {
     ControllerData *cd = (ControllerData *)inst->data;
     SswParameters *p = &cd->p;
-    NpidParameters *ref = &cd->reference;
     const double *r = inst->r;
     int i;
 
@@ -71,11 +70,7 @@ void sampled_setup(Instance *inst)
     p->time_constant = r[VR_TIME_CONSTANT];
     p->threshold = r[VR_THRESHOLD];
     p->threshold_growth = r[VR_THRESHOLD_GROWTH];
-    ref->joints = N_JOINTS;
-    ref->amplitude = r + VR_AMPLITUDE;
-    ref->omega = r + VR_OMEGA;
-    ref->phase = r + VR_PHASE;
-    ref->offset = r + VR_OFFSET;
+    sampled_reference_arrays(&cd->reference, r);
     for (i = 0; i < N_STATE; i++) {
         cd->xi[i] = 0.0;
     }

@@ -105,18 +105,11 @@ def mirror(name: str) -> type[Structure]:
     return structure
 
 
-NpidTable = mirror("NpidTable")
-NpidParameters = mirror("NpidParameters")
-NpidDeployment = mirror("NpidDeployment")
-NpidDeploymentState = mirror("NpidDeploymentState")
-NpidSamplerIo = mirror("NpidSamplerIo")
-NpidSampler = mirror("NpidSampler")
-SswParameters = mirror("SswParameters")
-SswSampler = mirror("SswSampler")
-KpsSampler = mirror("KpsSampler")
-CtSampler = mirror("CtSampler")
-NpidLaw = mirror("NpidLaw")
-NpidLoop = mirror("NpidLoop")
+(NpidTable, NpidParameters, NpidDeployment, NpidDeploymentState, NpidSamplerIo, NpidSampler,
+ SswParameters, SswSampler, KpsSampler, CtSampler, NpidLaw,
+ NpidLoop) = map(mirror, DECLARATIONS)  # fmt: skip
+# Each name is bound to the mirror of that name (the order above is DECLARATIONS').
+assert all(globals()[name] is FIELD_TYPES[name] for name in DECLARATIONS)
 
 #: Every mirror with its C name, and the headers that declare them all.
 MIRRORS: tuple[Mirror, ...] = tuple((FIELD_TYPES[name], name) for name in DECLARATIONS)

@@ -35,11 +35,10 @@ class KnownSignPID:
     Parameters
     ----------
     joints : int
-        Number of joints n.
-    gamma : float
-        Linking parameter (> 0): k_p = 2 gamma K, k_i = gamma^2 K, k_d = K.
-    gain : float
-        Fixed gain K (> 0).
+        n.
+    gamma, gain : float
+        The linking parameter gamma > 0 and the fixed gain K > 0: k_p = 2 gamma K,
+        k_i = gamma^2 K, k_d = K.
     direction : int or sequence of int
         +1 or -1 on every joint (+1 for a kappa with positive definite symmetric
         part, -1 for negative definite), or one sign per joint (n entries).

@@ -8,15 +8,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 from helpers import ROOT
-from helpers.controller_runs import c_terms_differences
+from helpers.controller_runs import c_terms_differences, loop_in_c_and_per_step_csv, run_ends
 
 from fmu_ctrl.compiled.computed_torque import CompiledComputedTorque
 from fmu_ctrl.controllers.baselines import ComputedTorque
 from fmu_ctrl.exceptions import InputError
-from fmu_ctrl.outputs.write import results_csv
 from fmu_ctrl.scenario.scenario import load_scenario
 from fmu_ctrl.sim.master import build_controller, simulate
-from fmu_ctrl.sim.sampled_compiled import PER_STEP_ENV
 
 TOLERANCE = 1e-12
 KAPPAS = {"paper.json": [[1.2, 0.3], [-0.2, 0.9]],
@@ -28,9 +26,13 @@ def computed_torque(tmp_path: Path, base: str, implementation="auto", mode="samp
     doc = json.loads((ROOT / "scenarios" / base).read_text())
     doc["controller"] = {"type": "computed_torque", "kp": 25.0, "kd": 10.0,
                          "nominal_parameters": {"m2": 2.3}}  # fmt: skip
-    doc["plant"].update(interface="co_simulation", kappa=KAPPAS[base])
-    doc["simulation"] = {"mode": mode, "period": 1e-3, "stop_time": 1.0, "output_interval": 0.01,
+    sampled = mode == "sampled"
+    doc["plant"].update(interface="co_simulation" if sampled else "model_exchange",
+                        kappa=KAPPAS[base])  # fmt: skip
+    doc["simulation"] = {"mode": mode, "stop_time": 1.0, "output_interval": 0.01,
                          "controller_implementation": implementation, **simulation}  # fmt: skip
+    if sampled:
+        doc["simulation"]["period"] = 1e-3
     path = tmp_path / f"computed-torque-{len(list(tmp_path.iterdir()))}.json"
     path.write_text(json.dumps(doc))
     return path
@@ -66,28 +68,19 @@ def test_auto_runs_it_compiled_and_the_rows_equal_python(tmp_path, base):
 def test_the_loop_in_c_and_the_per_step_loop_write_the_same_csv(tmp_path, monkeypatch):
     path = computed_torque(tmp_path, "three_link.json", "compiled", substeps=2,
                            one_sample_delay=True)  # fmt: skip
-    chunks = simulate(load_scenario(path))
-    monkeypatch.setenv(PER_STEP_ENV, "1")
-    steps = simulate(load_scenario(path))
-    assert results_csv(chunks.data) == results_csv(steps.data)
+    chunks, steps = loop_in_c_and_per_step_csv(path, monkeypatch)
+    assert chunks == steps
 
 
 def test_a_command_limit_stops_it_at_the_same_step_as_python(tmp_path):
-    ends = {}
-    for implementation in ("python", "compiled"):
-        path = computed_torque(tmp_path, "paper.json", implementation,
-                               limits={"max_abs_u": 20.0})  # fmt: skip
-        result = simulate(load_scenario(path))
-        ends[implementation] = (result.status, result.message, len(result.data))
+    paths = {key: computed_torque(tmp_path, "paper.json", key, limits={"max_abs_u": 20.0})
+             for key in ("python", "compiled")}  # fmt: skip
+    ends = run_ends(paths)
     assert ends["python"] == ends["compiled"] and ends["python"][0] == "diverged"
 
 
 def test_compiled_in_continuous_mode_says_it_has_no_c_twin_there(tmp_path):
     path = computed_torque(tmp_path, "paper.json", "compiled", mode="continuous")
-    doc = json.loads(path.read_text())
-    del doc["simulation"]["period"]
-    doc["plant"]["interface"] = "model_exchange"
-    path.write_text(json.dumps(doc))
     with pytest.raises(InputError, match="computed_torque in continuous mode"):
         simulate(load_scenario(path))
 

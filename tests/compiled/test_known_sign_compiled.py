@@ -7,15 +7,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 from helpers import ROOT
-from helpers.controller_runs import c_terms_differences
+from helpers.controller_runs import c_terms_differences, loop_in_c_and_per_step_csv, run_ends
 
 from fmu_ctrl.compiled.known_sign import CompiledKnownSignPID
 from fmu_ctrl.controllers.baselines import KnownSignPID
 from fmu_ctrl.exceptions import InputError
-from fmu_ctrl.outputs.write import results_csv
 from fmu_ctrl.scenario.scenario import load_scenario
 from fmu_ctrl.sim.master import build_controller, simulate
-from fmu_ctrl.sim.sampled_compiled import PER_STEP_ENV
 
 TOLERANCE = 1e-12
 
@@ -71,19 +69,15 @@ def test_auto_runs_it_compiled_and_the_rows_equal_python(tmp_path, direction, ka
 def test_the_loop_in_c_and_the_per_step_loop_write_the_same_csv(tmp_path, monkeypatch):
     path = known_sign(tmp_path, [1, -1], [[1.0, 0.0], [0.0, -1.0]], "compiled", substeps=2,
                       one_sample_delay=True)  # fmt: skip
-    chunks = simulate(load_scenario(path))
-    monkeypatch.setenv(PER_STEP_ENV, "1")
-    steps = simulate(load_scenario(path))
-    assert results_csv(chunks.data) == results_csv(steps.data)
+    chunks, steps = loop_in_c_and_per_step_csv(path, monkeypatch)
+    assert chunks == steps
 
 
 def test_a_wrong_sign_diverges_at_the_same_step_as_python(tmp_path):
-    ends = {}
-    for implementation in ("python", "compiled"):
-        path = known_sign(tmp_path, [1, 1], [[1.0, 0.0], [0.0, -1.0]], implementation,
-                          stop_time=20.0, limits={"max_abs_u": 200.0})  # fmt: skip
-        result = simulate(load_scenario(path))
-        ends[implementation] = (result.status, result.message, len(result.data))
+    paths = {key: known_sign(tmp_path, [1, 1], [[1.0, 0.0], [0.0, -1.0]], key, stop_time=20.0,
+                             limits={"max_abs_u": 200.0})
+             for key in ("python", "compiled")}  # fmt: skip
+    ends = run_ends(paths)
     assert ends["python"] == ends["compiled"] and ends["python"][0] == "diverged"
 
 

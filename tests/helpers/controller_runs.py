@@ -101,3 +101,29 @@ def input_signals(run: dict[str, np.ndarray], names: tuple[str, ...]) -> np.ndar
         for i in range(n):
             signals[f"{s}[{i + 1}]"] = run[key][:, i]
     return signals
+
+
+def loop_in_c_and_per_step_csv(path: Path, monkeypatch) -> tuple[str, str]:
+    """Return the results.csv text of a compiled run with the loop in C, then per step."""
+    from fmu_ctrl.outputs.write import results_csv
+    from fmu_ctrl.scenario.scenario import load_scenario
+    from fmu_ctrl.sim.master import simulate
+    from fmu_ctrl.sim.sampled_compiled import PER_STEP_ENV
+
+    chunks = simulate(load_scenario(path))
+    monkeypatch.setenv(PER_STEP_ENV, "1")
+    steps = simulate(load_scenario(path))
+    monkeypatch.delenv(PER_STEP_ENV)
+    return results_csv(chunks.data), results_csv(steps.data)
+
+
+def run_ends(paths: dict[str, Path]) -> dict[str, tuple[str, str, int]]:
+    """Return each scenario's (status, message, number of rows), by the key it is given."""
+    from fmu_ctrl.scenario.scenario import load_scenario
+    from fmu_ctrl.sim.master import simulate
+
+    ends = {}
+    for key, path in paths.items():
+        result = simulate(load_scenario(path))
+        ends[key] = (result.status, result.message, len(result.data))
+    return ends
