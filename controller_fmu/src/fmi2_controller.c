@@ -56,23 +56,19 @@ const char *sampled_bad_law(const double *r)
     return NULL; /* the layer's, the discretization's and the mapping's: fmi2_sampled.c */
 }
 
+/* The law's parameters from r (the reference's arrays and the centres point into r).  One
+ * dead zone, applied where the Python master applies it: by the layer when it is on (after
+ * its anti-windup scaling of zeta's rate), else by the law. */
 static void set_parameters(ControllerData *cd, const double *r)
 {
-    NpidParameters *p = &cd->p;
+    const NpidParameters law = {
+        .nodes = N_NODES, .nussbaum = (int)r[VR_NUSSBAUM], .gamma = r[VR_GAMMA],
+        .k_delta = r[VR_K_DELTA], .alpha = r[VR_ALPHA], .adaptation_gain = r[VR_ADAPTATION_GAIN],
+        .sigma = r[VR_SIGMA], .centres = r + VR_CENTRE, .width = r[VR_WIDTH],
+        .zeta_dead_zone = r[VR_DEPLOYMENT] != 0.0 ? 0.0 : r[VR_ZETA_DEAD_ZONE]};
 
-    sampled_reference_arrays(p, r);
-    p->nodes = N_NODES;
-    p->centres = r + VR_CENTRE;
-    p->nussbaum = (int)r[VR_NUSSBAUM];
-    p->gamma = r[VR_GAMMA];
-    p->k_delta = r[VR_K_DELTA];
-    p->alpha = r[VR_ALPHA];
-    p->adaptation_gain = r[VR_ADAPTATION_GAIN];
-    p->sigma = r[VR_SIGMA];
-    p->width = r[VR_WIDTH];
-    /* One dead zone, applied where the Python master applies it: by the layer when it is
-       on (after its anti-windup scaling of zeta's rate), else by the law. */
-    p->zeta_dead_zone = r[VR_DEPLOYMENT] != 0.0 ? 0.0 : r[VR_ZETA_DEAD_ZONE];
+    cd->p = law;
+    sampled_reference_arrays(&cd->p, r);
 }
 
 void sampled_setup(Instance *inst)

@@ -59,17 +59,14 @@ const char *sampled_bad_law(const double *r)
 void sampled_setup(Instance *inst)
 {
     ControllerData *cd = (ControllerData *)inst->data;
-    SswParameters *p = &cd->p;
     const double *r = inst->r;
+    const SswParameters law = {
+        .joints = N_JOINTS, .gamma = r[VR_GAMMA], .gain = r[VR_GAIN], .ratio = r[VR_RATIO],
+        .time_constant = r[VR_TIME_CONSTANT], .threshold = r[VR_THRESHOLD],
+        .threshold_growth = r[VR_THRESHOLD_GROWTH]};
     int i;
 
-    p->joints = N_JOINTS;
-    p->gamma = r[VR_GAMMA];
-    p->gain = r[VR_GAIN];
-    p->ratio = r[VR_RATIO];
-    p->time_constant = r[VR_TIME_CONSTANT];
-    p->threshold = r[VR_THRESHOLD];
-    p->threshold_growth = r[VR_THRESHOLD_GROWTH];
+    cd->p = law;
     sampled_reference_arrays(&cd->reference, r);
     for (i = 0; i < N_STATE; i++) {
         cd->xi[i] = 0.0;

@@ -8,7 +8,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 from helpers import ROOT
-from helpers.controller_runs import c_terms_differences, loop_in_c_and_per_step_csv, run_ends
+from helpers.controller_runs import (
+    c_terms_differences,
+    loop_in_c_and_per_step_csv,
+    python_and_auto_rows,
+    run_ends,
+)
 
 from fmu_ctrl.compiled.computed_torque import CompiledComputedTorque
 from fmu_ctrl.controllers.baselines import ComputedTorque
@@ -53,16 +58,9 @@ def test_every_term_equals_python_at_every_sample(tmp_path, base):
 
 @pytest.mark.parametrize("base", KAPPAS)
 def test_auto_runs_it_compiled_and_the_rows_equal_python(tmp_path, base):
-    runs = {key: simulate(load_scenario(computed_torque(tmp_path, base, key)))
-            for key in ("python", "auto")}  # fmt: skip
-    assert runs["auto"].controller_implementation == "compiled"
-    assert runs["python"].controller_implementation == "python"
-    python, auto = runs["python"].data, runs["auto"].data
-    assert python.dtype.names == auto.dtype.names and len(python) == len(auto) == 101
-    for name in python.dtype.names:
-        np.testing.assert_allclose(auto[name], python[name], rtol=0, atol=TOLERANCE, err_msg=name)
-    assert runs["python"].status == runs["auto"].status == "ok"
-    assert np.max(np.abs(python["u[1]"])) > 1.0  # a command that does something
+    paths = {key: computed_torque(tmp_path, base, key) for key in ("python", "auto")}
+    python = python_and_auto_rows(paths, TOLERANCE)
+    assert len(python) == 101 and np.max(np.abs(python["u[1]"])) > 1.0  # a command that acts
 
 
 def test_the_loop_in_c_and_the_per_step_loop_write_the_same_csv(tmp_path, monkeypatch):

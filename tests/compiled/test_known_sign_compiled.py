@@ -7,7 +7,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 from helpers import ROOT
-from helpers.controller_runs import c_terms_differences, loop_in_c_and_per_step_csv, run_ends
+from helpers.controller_runs import (
+    c_terms_differences,
+    loop_in_c_and_per_step_csv,
+    python_and_auto_rows,
+    run_ends,
+)
 
 from fmu_ctrl.compiled.known_sign import CompiledKnownSignPID
 from fmu_ctrl.controllers.baselines import KnownSignPID
@@ -53,17 +58,8 @@ def test_every_term_equals_python_at_every_sample(tmp_path, direction, kappa):
 
 @pytest.mark.parametrize(("direction", "kappa"), SIGNS)
 def test_auto_runs_it_compiled_and_the_rows_equal_python(tmp_path, direction, kappa):
-    runs = {}
-    for implementation in ("python", "auto"):
-        runs[implementation] = simulate(load_scenario(known_sign(tmp_path, direction, kappa,
-                                                                 implementation)))  # fmt: skip
-    assert runs["auto"].controller_implementation == "compiled"
-    assert runs["python"].controller_implementation == "python"
-    python, auto = runs["python"].data, runs["auto"].data
-    assert python.dtype.names == auto.dtype.names and len(python) == len(auto) == 101
-    for name in python.dtype.names:
-        np.testing.assert_allclose(auto[name], python[name], rtol=0, atol=TOLERANCE, err_msg=name)
-    assert runs["python"].status == runs["auto"].status == "ok"
+    paths = {key: known_sign(tmp_path, direction, kappa, key) for key in ("python", "auto")}
+    assert len(python_and_auto_rows(paths, TOLERANCE)) == 101
 
 
 def test_the_loop_in_c_and_the_per_step_loop_write_the_same_csv(tmp_path, monkeypatch):

@@ -127,3 +127,19 @@ def run_ends(paths: dict[str, Path]) -> dict[str, tuple[str, str, int]]:
         result = simulate(load_scenario(path))
         ends[key] = (result.status, result.message, len(result.data))
     return ends
+
+
+def python_and_auto_rows(paths: dict[str, Path], tolerance: float) -> np.ndarray:
+    """Run the ``python`` and the ``auto`` scenario; check ``auto`` ran compiled, both ran to
+    the end and every results column agrees to `tolerance`; return the Python run's rows."""
+    from fmu_ctrl.scenario.scenario import load_scenario
+    from fmu_ctrl.sim.master import simulate
+
+    runs = {key: simulate(load_scenario(paths[key])) for key in ("python", "auto")}
+    assert [runs[key].controller_implementation for key in runs] == ["python", "compiled"]
+    assert runs["python"].status == runs["auto"].status == "ok"
+    python, auto = runs["python"].data, runs["auto"].data
+    assert python.dtype.names == auto.dtype.names and len(python) == len(auto)
+    for name in python.dtype.names:
+        np.testing.assert_allclose(auto[name], python[name], rtol=0, atol=tolerance, err_msg=name)
+    return python
