@@ -76,7 +76,7 @@ def compiled_libraries(path: Path, description: ModelDescription, sha256: str) -
         compile, a declared file missing, no compiler, or the compile failing.
     """
     from fmu_ctrl.builtin.build import fmi_headers
-    from fmu_ctrl.builtin.compile import c_compiler, exclusive
+    from fmu_ctrl.builtin.compile import build_once, c_compiler
 
     configurations = {c.modelIdentifier: c for c in description.buildConfigurations}
     if not configurations:
@@ -98,11 +98,10 @@ def compiled_libraries(path: Path, description: ModelDescription, sha256: str) -
             " ".join([sha256, identifier, *compiler, *CFLAGS, *LIBS]).encode()
         ).hexdigest()[:16]
         target = cache_dir() / "compiled" / key / platform / f"{identifier}{suffix}"
-        if not target.is_file():
-            with exclusive(target.parent.with_name(".lock")):
-                if not target.is_file():
-                    _compile(path, configuration, compiler, headers, target)
-        libraries[identifier] = target
+        # The one cache discipline of every build (builtin/compile.py): lock, check, build.
+        libraries[identifier] = build_once(
+            target, lambda t, c=configuration: _compile(path, c, compiler, headers, t)
+        )
     return libraries
 
 
