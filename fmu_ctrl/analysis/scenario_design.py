@@ -15,6 +15,7 @@ summary.json) and the deployment layer's gain bound.  numpy only: every
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
+from functools import cache
 
 import numpy as np
 
@@ -66,12 +67,23 @@ def builtin_inertia_range(
     InputError
         If the parameters make M(q) not positive definite somewhere.
     """
-    arm = arm_model(model)
-    eigenvalues = np.linalg.eigvalsh(arm.mass_matrix(joint_angle_grid(arm.n_links), parameters))
-    low, high = float(eigenvalues.min()), float(eigenvalues.max())
+    links = arm_model(model).link_parameters(parameters)  # all M(q) depends on
+    low, high = link_inertia_range(model, tuple(sorted(links.items())))
     if not low > 0.0:
         raise InputError("the plant parameters make M(q) not positive definite")
     return low, high
+
+
+@cache
+def link_inertia_range(model: str, links: tuple[tuple[str, float], ...]) -> tuple[float, float]:
+    """Return the extreme eigenvalues of M(q) for these link parameters (cached per process).
+
+    A sweep's runs that vary κ or the initial angles keep the links: the grid's
+    eigenvalues (milliseconds) once per worker, not once per run.
+    """
+    arm = arm_model(model)
+    eigenvalues = np.linalg.eigvalsh(arm.mass_matrix(joint_angle_grid(arm.n_links), dict(links)))
+    return float(eigenvalues.min()), float(eigenvalues.max())
 
 
 def checked_inertia_range(low: float, high: float) -> tuple[float, float]:

@@ -16,6 +16,7 @@ from __future__ import annotations
 import ctypes
 import hashlib
 import math
+import os
 import tempfile
 from ctypes import POINTER, byref, c_double, c_int, c_long
 from pathlib import Path
@@ -88,8 +89,30 @@ def _source_hash() -> str:
     return digest.hexdigest()
 
 
+#: This process's checked libraries, by the signature of their sources (:func:`library_path`).
+_CHECKED: dict[tuple, Path] = {}
+#: The source files' paths, by their folder (:func:`source_files` sorts Paths: slower than a stat).
+_SOURCE_NAMES: dict[Path, tuple[str, ...]] = {}
+
+
+def sources_signature() -> tuple:
+    """Return each source's path, size and modification time (empty if one is missing)."""
+    folder = controller_sources().src
+    if folder not in _SOURCE_NAMES:
+        _SOURCE_NAMES[folder] = tuple(map(str, source_files()))
+    try:
+        return tuple((name, s.st_size, s.st_mtime_ns) for name in _SOURCE_NAMES[folder]
+                     for s in [os.stat(name)])  # fmt: skip
+    except OSError:
+        return ()
+
+
 def library_path() -> Path:
     """Return the path of the compiled controller library, building it if needed.
+
+    Checked once per process while the sources stay as they were: hashing
+    them and checking the mirrors took a few ms a call, three calls a run
+    (a sweep worker's runs, issue 25).
 
     Returns
     -------
@@ -100,11 +123,17 @@ def library_path() -> Path:
     BuildError
         If there is no C compiler or compilation fails.
     """
+    signature = sources_signature()
+    known = _CHECKED.get(signature)
+    if known is not None and known.is_file():
+        return known
     _, suffix = build_platform()
     sources = controller_sources()
     target = sources.build / f"libnussbaum_pid-{_source_hash()[:12]}{suffix}"
     build_once(target, _compile_library)
     check_mirrors(sources.src, target.parent)  # cached: the compiler runs once per change
+    if signature:
+        _CHECKED[signature] = target
     return target
 
 
