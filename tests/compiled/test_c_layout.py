@@ -40,6 +40,7 @@ def test_the_mirrors_terms_and_numbers_match_the_c_headers(tmp_path):
 def test_handing_out_the_library_checks_the_mirrors(monkeypatch):
     checked = []
     monkeypatch.setattr(controller, "check_mirrors", lambda src, cache: checked.append(cache))
+    monkeypatch.setattr(controller, "_CHECKED", {})  # checked once per process otherwise
     path = controller.library_path()
     assert checked == [path.parent]
 
