@@ -18,6 +18,12 @@ Figures per sweep (W its wall time, n its runs, w its worker processes):
   ``fmu-ctrl simulate`` reports it), measured inside the sweep's own workers
   by ``benchmarks/sweep_loop_probe.py`` (for both checkouts);
 - in the worker: the mean wall of a run from its task to its row, less the loop;
+- CPU: the CPU time of the sweep's own processes (client, forkserver and
+  workers) per run, less the loop's own CPU time (the probe's): the overhead
+  without the other sessions' share of the cores, and of it the client's;
+- first row: from ``run_sweep`` to the first row (the forkserver's imports,
+  the first worker's start and first run); outputs: ``runs.csv``, the figures
+  and ``sweep.json``;
 - whether ``runs.csv`` is byte-identical across checkouts and rounds.
 
 Sweeps: ``mc240`` (default), a fixed Monte Carlo of 240 sampled 5 s runs at
@@ -81,8 +87,8 @@ def drive(path: Path, workers: int, out: Path, limit: int | None, cold: bool) ->
     `cold`: every run loads its FMU afresh (``run_sweep(..., warm=False)``, this checkout).
     """
     from fmu_ctrl.sweep import executor
+    from fmu_ctrl.sweep import run as sweep_run
     from fmu_ctrl.sweep.file import load_sweep
-    from fmu_ctrl.sweep.run import run_sweep, write_sweep_outputs
 
     executor.WORKER_PRELOAD.append(PROBE)  # before the forkserver starts
     sweep = load_sweep(path)
@@ -90,20 +96,65 @@ def drive(path: Path, workers: int, out: Path, limit: int | None, cold: bool) ->
         from dataclasses import replace
 
         sweep = replace(sweep, runs=sweep.runs[:limit])
-    started = time.perf_counter()
+    arrivals = noting_arrivals(sweep_run)
     options = {"warm": False} if cold else {}
-    records, progress = run_sweep(sweep, out, executor.LocalExecutor(workers), quiet=True,
-                                  **options)  # fmt: skip
-    write_sweep_outputs(records, sweep, progress, out, {"kind": "benchmark"})
-    wall = time.perf_counter() - started
-    loops = [r["loop_wall_time"] for r in records.values() if "loop_wall_time" in r]
+    cpu, started = os.times(), time.perf_counter()
+    records, progress = sweep_run.run_sweep(sweep, out, executor.LocalExecutor(workers),
+                                            quiet=True, **options)  # fmt: skip
+    ran = time.perf_counter()
+    sweep_run.write_sweep_outputs(records, sweep, progress, out, {"kind": "benchmark"})
+    wall, parent = time.perf_counter() - started, cpu_since(cpu)
     return {
         "wall": wall, "runs": len(records), "workers": workers,
-        "loop": statistics.mean(loops) if len(loops) == len(records) else None,
+        "loop": mean_of(records, "loop_wall_time"), "loop_cpu": mean_of(records, "loop_cpu_time"),
         "in_worker": statistics.mean(progress.run_wall_times),
+        "first_row": arrivals[0] - started, "outputs": wall - (ran - started),
+        "parent_cpu": parent, "worker_cpu": forkserver_cpu(),
         "csv": hashlib.sha256((out / "runs.csv").read_bytes()).hexdigest()[:16],
         "statuses": sorted({str(r["status"]) for r in records.values()}),
     }  # fmt: skip
+
+
+def noting_arrivals(sweep_run) -> list[float]:
+    """Note the time each row reaches the client (``keep_outcome``, in either checkout)."""
+    arrivals: list[float] = []
+    keep = sweep_run.keep_outcome
+
+    def noted(*args, **kwargs):
+        arrivals.append(time.perf_counter())
+        return keep(*args, **kwargs)
+
+    sweep_run.keep_outcome = noted
+    return arrivals
+
+
+def mean_of(records: dict, key: str) -> float | None:
+    """Return the mean of a probed figure over the runs (None unless every run has it)."""
+    values = [r[key] for r in records.values() if key in r]
+    return statistics.mean(values) if values and len(values) == len(records) else None
+
+
+def cpu_since(before: os.times_result) -> float:
+    """Return this process's CPU time (user and system) since `before` [s]."""
+    now = os.times()
+    return now.user - before.user + now.system - before.system
+
+
+def forkserver_cpu() -> float | None:
+    """Return the CPU time of the forkserver and the workers it reaped [s] (Linux /proc).
+
+    The workers have ended (the sweep's executor stops them); the server
+    reaps each when it ends, which adds its time to the server's children's.
+    """
+    from multiprocessing import forkserver
+
+    pid = getattr(forkserver._forkserver, "_forkserver_pid", None)  # noqa: SLF001
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rpartition(")")[2].split()
+    except (OSError, TypeError):
+        return None
+    ticks = os.sysconf("SC_CLK_TCK")
+    return sum(int(v) for v in fields[11:15]) / ticks  # utime stime cutime cstime
 
 
 def run_driver(checkout: Path, path: Path, workers: int, out: Path, limit: int | None,
@@ -131,14 +182,31 @@ def overhead_ms(figures: dict) -> float | None:
     return (figures["wall"] * figures["workers"] / figures["runs"] - figures["loop"]) * 1e3
 
 
+def cpu_overhead_ms(figures: dict) -> float | None:
+    """Return the CPU time of the whole sweep per run less the loop's own CPU time [ms].
+
+    The sweep's processes only (client, forkserver, workers): what the other
+    sessions on the machine take is not in it, unlike W.
+    """
+    if figures.get("worker_cpu") is None or figures.get("loop_cpu") is None:
+        return None
+    total = figures["parent_cpu"] + figures["worker_cpu"]
+    return (total / figures["runs"] - figures["loop_cpu"]) * 1e3
+
+
 def line(label: str, f: dict) -> str:
     """Return one sweep's figures as a line."""
     over = overhead_ms(f)
     inside = (f["in_worker"] - f["loop"]) * 1e3 if f["loop"] is not None else float("nan")
+    nan = float("nan")
+    cpu = cpu_overhead_ms(f)
     return (f"  {label:28s} W {f['wall']:7.2f} s  {f['runs'] / f['wall']:6.2f} runs/s  "
-            f"loop {f['loop'] * 1e3 if f['loop'] else float('nan'):7.1f} ms  overhead "
-            f"{over if over is not None else float('nan'):+7.1f} ms/run (in the worker "
-            f"{inside:+6.1f})  csv {f['csv']}  {','.join(f['statuses'])}")  # fmt: skip
+            f"loop {f['loop'] * 1e3 if f['loop'] else nan:7.1f} ms  overhead "
+            f"{over if over is not None else nan:+7.1f} ms/run (in the worker "
+            f"{inside:+6.1f}; CPU {cpu if cpu is not None else nan:+6.1f}, of it the client "
+            f"{f['parent_cpu'] / f['runs'] * 1e3:4.1f})  first row {f['first_row']:5.2f} s  "
+            f"outputs {f['outputs']:4.2f} s  csv {f['csv']}  "
+            f"{','.join(f['statuses'])}")  # fmt: skip
 
 
 def main() -> None:
@@ -187,7 +255,10 @@ def report(results: dict, checkouts: dict, args: argparse.Namespace) -> None:
     for (name, w), runs in results.items():
         wall = statistics.median(f["wall"] for f in runs)
         over = statistics.median(overhead_ms(f) for f in runs)
-        print(f"  {name}, {w} worker(s): median W {wall:.2f} s, median overhead {over:+.1f} ms/run")
+        cpus = [c for c in map(cpu_overhead_ms, runs) if c is not None]
+        cpu = f", CPU {statistics.median(cpus):+.1f}" if cpus else ""
+        print(f"  {name}, {w} worker(s): median W {wall:.2f} s, median overhead {over:+.1f} "
+              f"ms/run{cpu}")  # fmt: skip
     for name in checkouts:
         if 1 in args.workers and 2 in args.workers:
             eff = [a["wall"] / (2 * b["wall"]) for a, b in

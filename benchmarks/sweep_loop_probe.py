@@ -4,8 +4,10 @@ Preloaded by the sweep's forkserver (``fmu_ctrl.sweep.executor.WORKER_PRELOAD``)
 when ``FMU_CTRL_SWEEP_PROBE`` is set, so every worker it forks has it: it
 wraps ``fmu_ctrl.sweep.worker.result_row`` to add the result's ``wall_time``
 (the simulation loop, as ``fmu-ctrl simulate`` reports it) to the row as
-``loop_wall_time``.  The worker of either version of fmu-ctrl looks it up at
-call time, so the same probe measures this checkout and the baseline.
+``loop_wall_time``, and the loops' ``end_of_run`` (the loop runs inside it)
+to add the loop's CPU time (the worker thread's) as ``loop_cpu_time``.  The
+worker of either version of fmu-ctrl looks them up at call time, so the same
+probe measures this checkout and the baseline.
 ``runs.csv`` takes named columns only: its bytes do not change.  Imported
 without the variable, it does nothing. As a script: ``python
 benchmarks/sweep_loop_probe.py runs.jsonl`` prints the mean loop time of a journal.
@@ -16,8 +18,15 @@ import os
 ENV = "FMU_CTRL_SWEEP_PROBE"
 
 
+#: The loops' modules that call ``end_of_run`` (the loop runs inside it), in either checkout.
+LOOP_MODULES = ("fmu_ctrl.sim.sampled_compiled", "fmu_ctrl.sim.sampled",
+                "fmu_ctrl.sim.continuous", "fmu_ctrl.sim.continuous_compiled")  # fmt: skip
+
+
 def install() -> None:
-    """Wrap ``result_row`` (once)."""
+    """Wrap ``result_row`` and the loops' ``end_of_run`` (once)."""
+    import importlib
+
     from fmu_ctrl.sweep import worker
 
     result_row = worker.result_row
@@ -25,10 +34,33 @@ def install() -> None:
         return
 
     def row_with_loop_time(result, scenario):
-        return {**result_row(result, scenario), "loop_wall_time": result.wall_time}
+        loop = {"loop_wall_time": result.wall_time}
+        if hasattr(result, "loop_cpu_time"):
+            loop["loop_cpu_time"] = result.loop_cpu_time
+        return {**result_row(result, scenario), **loop}
 
     row_with_loop_time.probed = True
     worker.result_row = row_with_loop_time
+    for name in LOOP_MODULES:
+        try:
+            module = importlib.import_module(name)
+        except ImportError:
+            continue
+        if hasattr(module, "end_of_run"):
+            module.end_of_run = with_loop_cpu_time(module.end_of_run)
+
+
+def with_loop_cpu_time(end_of_run):
+    """Return `end_of_run` that also notes the thread's CPU time of the loop on its result."""
+    import time
+
+    def timed(*args, **kwargs):
+        started = time.thread_time()
+        result = end_of_run(*args, **kwargs)
+        result.loop_cpu_time = time.thread_time() - started
+        return result
+
+    return timed
 
 
 if os.environ.get(ENV):

@@ -154,6 +154,8 @@ class IsolatedChild:
         As for :func:`simulate_isolated`.
     method : {"fork", "spawn"}, optional
         How to start the child; :func:`start_method` by default.
+    fmu : ResolvedFmu, optional
+        The scenario's plant FMU resolved already; resolved here when not given.
 
     Raises
     ------
@@ -166,11 +168,12 @@ class IsolatedChild:
         scenario: Scenario,
         stall_timeout: float = DEFAULT_STALL_TIMEOUT,
         method: str | None = None,
+        fmu: ResolvedFmu | None = None,
     ) -> None:
         self.scenario = scenario
         self.stall_timeout = stall_timeout
         # Fail fast, exit status 2, before starting anything; the child gets the FMU as resolved.
-        self.fmu = resolve_fmu(scenario.plant)
+        self.fmu = fmu if fmu is not None else resolve_fmu(scenario.plant)
         self.method = method or start_method()
         self.child: Any = None
         self.stream = _Stream()
@@ -188,7 +191,7 @@ class IsolatedChild:
         self.child = context.Process(
             target=child_main,
             args=(
-                self.scenario,
+                self.child_scenario(),
                 self.fmu,
                 sender,
                 go,
@@ -216,6 +219,10 @@ class IsolatedChild:
     def __exit__(self, *exc: object) -> None:
         self.close()
 
+    def child_scenario(self) -> Scenario | None:
+        """Return the scenario the child starts with (None: it waits for each run's)."""
+        return self.scenario
+
     def run(self, progress: Progress | None = None) -> SimulationResult:
         """Let the child run the scenario; return its result or the rows it streamed.
 
@@ -228,10 +235,11 @@ class IsolatedChild:
         -------
         SimulationResult
         """
-        stream, started = self.stream, time.perf_counter()
+        stream, started, status = _Stream(), time.perf_counter(), None
+        self.stream = stream
         try:
             try:
-                self.go.send("go")  # a few bytes into an empty pipe: never blocks
+                self.go.send(self.go_message())  # into an empty pipe: never blocks
             except OSError:  # the child is gone already: watch() says how
                 pass
             hard_limit = self.scenario.simulation.limits.max_wall_time + self.stall_timeout
@@ -242,8 +250,7 @@ class IsolatedChild:
         except KeyboardInterrupt:
             status, message = RunStatus.INTERRUPTED, INTERRUPTED_MESSAGE
         finally:
-            # A child that delivered its result is exiting by itself: give it a moment.
-            self.close(grace=2.0 if stream.result or stream.error else 0.0)
+            self.after_run(status == RunStatus.OK)
         if stream.result is not None and status == RunStatus.OK:
             return stream.result
         if stream.error is not None and status == RunStatus.OK:
@@ -252,6 +259,15 @@ class IsolatedChild:
             message = f"{message} (stopped at t = {stream.time:.6g} s)"
         wall = time.perf_counter() - started
         return result_from_rows(self.scenario, stream.rows, status, message, wall, self.fmu)
+
+    def go_message(self) -> Any:
+        """Return what the child is sent to start its run: a go (it holds the scenario)."""
+        return "go"
+
+    def after_run(self, delivered: bool) -> None:
+        """End the child after its run (`delivered`: it sent its result or error)."""
+        # A child that delivered its result is exiting by itself: give it a moment.
+        self.close(grace=2.0 if delivered else 0.0)
 
     def close(self, grace: float = 0.0) -> None:
         """Kill and reap the child, remove its folder (once; later calls do nothing)."""

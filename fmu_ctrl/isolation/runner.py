@@ -41,7 +41,7 @@ from fmu_ctrl.scenario.scenario import Scenario
 
 
 def child_main(
-    scenario: Scenario,
+    scenario: Scenario | None,
     fmu: ResolvedFmu,
     sender: multiprocessing.connection.Connection,
     go: multiprocessing.connection.Connection,
@@ -55,7 +55,9 @@ def child_main(
 
     Parameters
     ----------
-    scenario : Scenario
+    scenario : Scenario or None
+        The run; None: a kept child, which runs each scenario the parent sends
+        on `go` (:func:`serve_scenarios`).
     fmu : ResolvedFmu
         The plant FMU as the parent resolved it.
     sender : Connection
@@ -79,7 +81,8 @@ def child_main(
     os.setpgid(0, 0)  # a group of its own: killed as a whole
     fresh_fault_handler()
     tempfile.tempdir = workdir
-    run = partial(run_scenario, scenario, fmu, sender, go, calls, logging)
+    body = run_scenario if scenario is not None else serve_scenarios  # None: a kept child
+    run = partial(body, scenario, fmu, sender, go, calls, logging)
     if not containment.available():
         die_with_parent(parent)
         status = run()
@@ -168,9 +171,7 @@ def run_scenario(
     :data:`~fmu_ctrl.isolation.protocol.LOST_PIPE_STATUS`, which the parent
     names, instead of a traceback.
     """
-    from fmu_ctrl.isolation.heartbeat import heartbeat
     from fmu_ctrl.sim.loops import import_loop_modules
-    from fmu_ctrl.sim.master import simulate
 
     import_loop_modules(scenario.simulation.mode)
     try:
@@ -181,25 +182,72 @@ def run_scenario(
         except EOFError:  # the parent gave up before the run (e.g. an unusable output folder)
             return 0
         go.close()
-        report_time = time_reporter(sender)
         forward_reports(sender, logging)
-        try:
-            with heartbeat(scenario.simulation.limits.max_wall_time, calls):
-                result = simulate(
-                    scenario,
-                    report_time,
-                    on_row=lambda row: sender.send_bytes(protocol.encode_row(row)),
-                    fmu=fmu,
-                )
-        except Exception as exc:  # noqa: BLE001 - fmu-ctrl's errors, bugs, loader failures alike
-            sender.send_bytes(protocol.encode_error(*error_message(exc)))
-        else:
-            # The parent holds every row already: the result travels without them.
-            sender.send_bytes(protocol.encode_result(result))
+        simulate_and_report(scenario, fmu, sender, calls)
         sender.close()
     except OSError:  # the pipe is gone: nothing more can reach the parent
         return protocol.LOST_PIPE_STATUS
     return 0
+
+
+def serve_scenarios(
+    _: None,
+    fmu: ResolvedFmu,
+    sender: multiprocessing.connection.Connection,
+    go: multiprocessing.connection.Connection,
+    calls: Any,
+    logging: FmiLogging | None = None,
+) -> int:
+    """Run each scenario the parent sends on `go` until its end of file; return the exit status.
+
+    The body of a kept child (:class:`fmu_ctrl.isolation.kept.KeptChild`): the
+    FMU's instance is kept between runs and reset, as a sweep worker keeps one
+    in its own process (:mod:`fmu_ctrl.fmu.warm`).  The scenarios arrive
+    pickled: the parent is fmu-ctrl; what goes the other way is data only.
+    Each run begins with ``started`` and ends with its result or error.
+    """
+    from fmu_ctrl.fmu.warm import reusing_instances
+    from fmu_ctrl.sim.loops import import_loop_modules
+
+    try:
+        forward_reports(sender, logging)
+        while True:
+            try:
+                scenario = go.recv()
+            except EOFError:  # the parent closed the child
+                return 0
+            import_loop_modules(scenario.simulation.mode)  # start-up, not a stall (run_scenario)
+            sender.send_bytes(protocol.encode_started())
+            with reusing_instances():
+                simulate_and_report(scenario, fmu, sender, calls)
+    except OSError:  # the pipe is gone: nothing more can reach the parent
+        return protocol.LOST_PIPE_STATUS
+
+
+def simulate_and_report(
+    scenario: Scenario,
+    fmu: ResolvedFmu,
+    sender: multiprocessing.connection.Connection,
+    calls: Any,
+) -> None:
+    """Simulate, streaming rows and time; send the result (without its rows) or the error."""
+    from fmu_ctrl.isolation.heartbeat import heartbeat
+    from fmu_ctrl.sim.master import simulate
+
+    report_time = time_reporter(sender)
+    try:
+        with heartbeat(scenario.simulation.limits.max_wall_time, calls):
+            result = simulate(
+                scenario,
+                report_time,
+                on_row=lambda row: sender.send_bytes(protocol.encode_row(row)),
+                fmu=fmu,
+            )
+    except Exception as exc:  # noqa: BLE001 - fmu-ctrl's errors, bugs, loader failures alike
+        sender.send_bytes(protocol.encode_error(*error_message(exc)))
+    else:
+        # The parent holds every row already: the result travels without them.
+        sender.send_bytes(protocol.encode_result(result))
 
 
 def error_message(exc: Exception) -> tuple[bool, str]:

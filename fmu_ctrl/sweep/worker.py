@@ -41,8 +41,11 @@ class RunTask:
         The sweep's tolerance of ``tracks`` [rad]; None: the run's ``output.tracking_tolerance``.
     warm : bool
         Start an in-process run from the FMU instance the worker kept from its
-        last run of that FMU, reset (:mod:`fmu_ctrl.fmu.warm`); False: extract,
-        load and instantiate afresh (the cold path, for comparison).
+        last run of that FMU, reset (:mod:`fmu_ctrl.fmu.warm`), and an isolated
+        one in the isolation child the worker kept for that FMU, which keeps
+        the instance the same way (:mod:`fmu_ctrl.isolation.kept`); False:
+        extract, load and instantiate afresh, in a new child when isolated
+        (the cold path, for comparison).
     """
 
     run_id: str
@@ -124,9 +127,15 @@ def simulate_task(task: RunTask, fmu_bytes: bytes | None) -> tuple[Any, Any]:
             return simulate(scenario, fmu=fmu), scenario
         with reusing_instances():  # the FMU's instance kept for the next run, reset
             return simulate(scenario, fmu=fmu), scenario
+    allow_child_processes()
+    if task.warm:  # in the child this worker keeps for the FMU, reset between runs
+        from fmu_ctrl.isolation.kept import simulate_kept
+
+        fmu = resolved_fmu(scenario.plant, task.fmu_sha256)
+        key = resolution_key(scenario.plant, task.fmu_sha256)
+        return simulate_kept(scenario, fmu, key, task.stall_timeout), scenario
     from fmu_ctrl.isolation.child import simulate_isolated
 
-    allow_child_processes()
     return simulate_isolated(scenario, stall_timeout=task.stall_timeout), scenario
 
 
@@ -143,15 +152,19 @@ def resolved_fmu(plant: Any, sha256: str | None) -> Any:
     a short run's cost outside its loop.  The key holds what the answer
     depends on: the FMU named (and the built-in one's FMI version), its content
     hash (an edited FMU file is a new key), whether its sources may be compiled
-    and the archive limits it was checked against.  Each run still
-    extracts, loads and instantiates the FMU afresh.
+    and the archive limits it was checked against.
     """
     from fmu_ctrl.fmu.preflight import resolve_fmu
 
-    key = (plant.fmu, plant.fmi_version, plant.compile_sources, sha256, plant.archive_limits)
+    key = resolution_key(plant, sha256)
     if key not in _RESOLVED:
         _RESOLVED[key] = resolve_fmu(plant)
     return _RESOLVED[key]
+
+
+def resolution_key(plant: Any, sha256: str | None) -> tuple[Any, ...]:
+    """Return what resolving the plant's FMU depends on (see :func:`resolved_fmu`)."""
+    return (plant.fmu, plant.fmi_version, plant.compile_sources, sha256, plant.archive_limits)
 
 
 def allow_child_processes() -> None:

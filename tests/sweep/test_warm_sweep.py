@@ -1,21 +1,29 @@
 """Warm sweep workers give the cold path's ``runs.csv``; a crash or a hang is still one failed row.
 
 Warm (the default): a worker keeps each plant FMU's instance between its runs
-and resets it (fmu_ctrl/fmu/warm.py); cold (``run_sweep(..., warm=False)``):
-every run extracts, loads and instantiates afresh.  Each sweep here repeats an
-FMU over several runs on one worker, so all runs but the first are warm.
+and resets it (fmu_ctrl/fmu/warm.py), and an isolated run goes to the isolation
+child the worker keeps for its FMU, which keeps the instance the same way
+(fmu_ctrl/isolation/kept.py); cold (``run_sweep(..., warm=False)``): every run
+extracts, loads and instantiates afresh, isolated in a new child.  Each sweep
+here repeats an FMU over several runs on one worker, so all runs but the first
+are warm.
 """
 
+import copy
 import json
 from pathlib import Path
 
+import pytest
 from helpers import PAPER, SCENARIOS
+from helpers.kept_runs import in_one_worker
 from helpers.sweep_cases import STALL_TIMEOUT, write
 
+from fmu_ctrl.files import file_sha256
 from fmu_ctrl.sweep.executor import LocalExecutor
 from fmu_ctrl.sweep.file import load_sweep
 from fmu_ctrl.sweep.output import runs_csv
 from fmu_ctrl.sweep.run import run_sweep
+from fmu_ctrl.sweep.worker import RunTask
 
 #: κ = s I for these s: both signs, small and large.
 SCALES = [-1.0, 0.5, 2.0, -30.0]
@@ -76,16 +84,56 @@ def fault_runs(tmp_path: Path, fault_fmu, faults: list[str]) -> Path:
     })  # fmt: skip
 
 
-def test_fault_fmus_warm_equal_cold_and_fail_alone(tmp_path, fault_fmu):
-    # In-process: the segfault kills the worker, whose runs are retried isolated;
-    # isolated: the hang is killed by the watchdog.  One failed row per bad run,
-    # and every row as the cold path gives it.
-    for isolate, bad in ((False, "segfault"), (None, "hang")):
-        (tmp_path / bad).mkdir()
-        path = fault_runs(tmp_path / bad, fault_fmu, ["none", bad])
-        lines = assert_warm_is_cold(path, tmp_path / bad, isolate).decode().splitlines()[1:]
-        by_fault: dict[str, list[str]] = {}
-        for line in lines:
-            fault = line.split(",")[1]
-            by_fault.setdefault(fault, []).append(line.split(",")[3])
-        assert by_fault == {"none": ["ok"] * 3, bad: ["failed"] * 3}
+def test_segfault_in_process_warm_equals_cold_and_fails_alone(tmp_path, fault_fmu):
+    # In-process: the segfault kills the worker, whose runs are retried isolated
+    # (in a kept child when warm).  One failed row per bad run, every row as cold.
+    path = fault_runs(tmp_path, fault_fmu, ["none", "segfault"])
+    lines = assert_warm_is_cold(path, tmp_path, isolate=False).decode().splitlines()[1:]
+    by_fault: dict[str, list[str]] = {}
+    for line in lines:
+        by_fault.setdefault(line.split(",")[1], []).append(line.split(",")[3])
+    assert by_fault == {"none": ["ok"] * 3, "segfault": ["failed"] * 3}
+
+
+def isolated_tasks(fmu: Path, stops: list[float], warm: bool) -> list[RunTask]:
+    """Isolated runs of the paper's controller on the fault plant `fmu`, one per stop time.
+
+    The fault plants fault from t = 1 s on (tests/data/fault_fmus/fault_plant.c):
+    a run to 1.5 s crashes or hangs, one to 0.5 s is healthy.
+    """
+    base = json.loads(PAPER.read_text())
+    base["plant"] = {"fmu": str(fmu)}
+    tasks = []
+    for i, stop in enumerate(stops):
+        document = copy.deepcopy(base)
+        document["simulation"].update(stop_time=stop, output_interval=0.05)
+        document["controller"]["gamma"] = 0.4 + 0.1 * i
+        tasks.append(RunTask(f"r{i}", document, file_sha256(fmu), True,
+                             float(STALL_TIMEOUT), warm=warm))  # fmt: skip
+    return tasks
+
+
+@pytest.mark.parametrize("fault, why", [("segfault", "SIGSEGV"), ("hang", "watchdog killed")])
+def test_isolated_runs_keep_their_child_and_a_fault_fails_one_run(tmp_path, fault_fmu, fault, why):
+    # One worker: healthy runs share one kept child; the crash (or the hang, killed
+    # by the watchdog) is one failed row; the next run is fine, in a new child.
+    stops = [0.5, 0.5, 1.5, 0.5] if fault == "segfault" else [0.5, 1.5, 0.5]
+    fmu = fault_fmu(fault)
+    (tmp_path / "w").mkdir(), (tmp_path / "c").mkdir()
+    warm, children = in_one_worker(isolated_tasks(fmu, stops, True), tmp_path / "w")
+    cold, _ = in_one_worker(isolated_tasks(fmu, stops, False), tmp_path / "c")
+    assert warm == cold
+    assert [row["status"] for row in warm] == ["failed" if s > 1 else "ok" for s in stops]
+    assert why in warm[stops.index(1.5)]["message"]
+    assert children == 2  # the first child ran every run up to the fault
+
+
+def test_vendor_arm_isolated_warm_equals_cold(tmp_path, vendor_fmu_shared):
+    # The pythonfmu arm, each run isolated: warm, all three in the worker's kept child.
+    base = json.loads((SCENARIOS / "vendor_arm.json").read_text())
+    base["plant"]["fmu"] = str(vendor_fmu_shared)
+    path = write(tmp_path / "vendor.json", {
+        "name": "vendor", "base": base, "set": {"simulation.stop_time": 0.3},
+        "axes": [{"path": "controller.gamma", "values": [0.4, 0.5, 0.7]}],
+    })  # fmt: skip
+    assert assert_warm_is_cold(path, tmp_path).count(b",ok,") == 3
