@@ -101,7 +101,7 @@ def drive(path: Path, workers: int, out: Path, limit: int | None, cold: bool) ->
     cpu, started = os.times(), time.perf_counter()
     records, progress = sweep_run.run_sweep(sweep, out, executor.LocalExecutor(workers),
                                             quiet=True, **options)  # fmt: skip
-    ran = time.perf_counter()
+    ran, running = time.perf_counter(), cpu_since(cpu)
     sweep_run.write_sweep_outputs(records, sweep, progress, out, {"kind": "benchmark"})
     wall, parent = time.perf_counter() - started, cpu_since(cpu)
     return {
@@ -109,7 +109,7 @@ def drive(path: Path, workers: int, out: Path, limit: int | None, cold: bool) ->
         "loop": mean_of(records, "loop_wall_time"), "loop_cpu": mean_of(records, "loop_cpu_time"),
         "in_worker": statistics.mean(progress.run_wall_times),
         "first_row": arrivals[0] - started, "outputs": wall - (ran - started),
-        "parent_cpu": parent, "worker_cpu": forkserver_cpu(),
+        "parent_cpu": parent, "parent_cpu_runs": running, "worker_cpu": forkserver_cpu(),
         "csv": hashlib.sha256((out / "runs.csv").read_bytes()).hexdigest()[:16],
         "statuses": sorted({str(r["status"]) for r in records.values()}),
     }  # fmt: skip
@@ -204,7 +204,8 @@ def line(label: str, f: dict) -> str:
             f"loop {f['loop'] * 1e3 if f['loop'] else nan:7.1f} ms  overhead "
             f"{over if over is not None else nan:+7.1f} ms/run (in the worker "
             f"{inside:+6.1f}; CPU {cpu if cpu is not None else nan:+6.1f}, of it the client "
-            f"{f['parent_cpu'] / f['runs'] * 1e3:4.1f})  first row {f['first_row']:5.2f} s  "
+            f"{f['parent_cpu'] / f['runs'] * 1e3:4.1f}, {f['parent_cpu_runs'] / f['runs'] * 1e3:4.1f}"
+            f" until the last row)  first row {f['first_row']:5.2f} s  "
             f"outputs {f['outputs']:4.2f} s  csv {f['csv']}  "
             f"{','.join(f['statuses'])}")  # fmt: skip
 

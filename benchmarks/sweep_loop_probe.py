@@ -16,6 +16,8 @@ benchmarks/sweep_loop_probe.py runs.jsonl`` prints the mean loop time of a journ
 import os
 
 ENV = "FMU_CTRL_SWEEP_PROBE"
+#: The CPU time of the last loop in this process [s], taken by the next row.
+LOOP_CPU: list[float] = []
 
 
 #: The loops' modules that call ``end_of_run`` (the loop runs inside it), in either checkout.
@@ -35,8 +37,8 @@ def install() -> None:
 
     def row_with_loop_time(result, scenario):
         loop = {"loop_wall_time": result.wall_time}
-        if hasattr(result, "loop_cpu_time"):
-            loop["loop_cpu_time"] = result.loop_cpu_time
+        if LOOP_CPU:  # the run's loop (a local worker runs one run at a time)
+            loop["loop_cpu_time"] = LOOP_CPU.pop()
         return {**result_row(result, scenario), **loop}
 
     row_with_loop_time.probed = True
@@ -56,9 +58,10 @@ def with_loop_cpu_time(end_of_run):
 
     def timed(*args, **kwargs):
         started = time.thread_time()
-        result = end_of_run(*args, **kwargs)
-        result.loop_cpu_time = time.thread_time() - started
-        return result
+        try:
+            return end_of_run(*args, **kwargs)
+        finally:  # the result is copied on its way to the row: noted aside
+            LOOP_CPU[:] = [time.thread_time() - started]
 
     return timed
 
