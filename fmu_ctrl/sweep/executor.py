@@ -46,6 +46,9 @@ WORKER_PRELOAD = [
     "fmu_ctrl.outputs.metrics", "fmu_ctrl.isolation.child", "fmu_ctrl.fmu.plant",
     "fmu_ctrl.analysis.deployment_setup",
     "fmpy.model_description", "lxml.etree", "scipy.integrate",
+    # The loops and the warm machinery: once in the server, not at each worker's first run.
+    "fmu_ctrl.sim.sampled_compiled", "fmu_ctrl.sim.continuous_compiled",
+    "fmu_ctrl.compiled.loop", "fmu_ctrl.fmu.warm", "fmu_ctrl.isolation.kept",
 ]  # fmt: skip
 
 
