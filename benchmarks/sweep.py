@@ -200,12 +200,12 @@ def line(label: str, f: dict) -> str:
     inside = (f["in_worker"] - f["loop"]) * 1e3 if f["loop"] is not None else float("nan")
     nan = float("nan")
     cpu = cpu_overhead_ms(f)
+    client, client_runs = (f[k] / f["runs"] * 1e3 for k in ("parent_cpu", "parent_cpu_runs"))
     return (f"  {label:28s} W {f['wall']:7.2f} s  {f['runs'] / f['wall']:6.2f} runs/s  "
             f"loop {f['loop'] * 1e3 if f['loop'] else nan:7.1f} ms  overhead "
             f"{over if over is not None else nan:+7.1f} ms/run (in the worker "
             f"{inside:+6.1f}; CPU {cpu if cpu is not None else nan:+6.1f}, of it the client "
-            f"{f['parent_cpu'] / f['runs'] * 1e3:4.1f}, {f['parent_cpu_runs'] / f['runs'] * 1e3:4.1f}"
-            f" until the last row)  first row {f['first_row']:5.2f} s  "
+            f"{client:4.1f}, {client_runs:4.1f} until the last row)  first row {f['first_row']:5.2f} s  "
             f"outputs {f['outputs']:4.2f} s  csv {f['csv']}  "
             f"{','.join(f['statuses'])}")  # fmt: skip
 

@@ -28,7 +28,6 @@ one FMU at once: the second starts a child of its own, and only one is kept.
 import multiprocessing.util
 import os
 import threading
-from typing import Any
 
 from fmu_ctrl.fmu.fmi_logging import fmi_settings
 from fmu_ctrl.fmu.preflight import ResolvedFmu
