@@ -205,7 +205,8 @@ def line(label: str, f: dict) -> str:
             f"loop {f['loop'] * 1e3 if f['loop'] else nan:7.1f} ms  overhead "
             f"{over if over is not None else nan:+7.1f} ms/run (in the worker "
             f"{inside:+6.1f}; CPU {cpu if cpu is not None else nan:+6.1f}, of it the client "
-            f"{client:4.1f}, {client_runs:4.1f} until the last row)  first row {f['first_row']:5.2f} s  "
+            f"{client:4.1f}, {client_runs:4.1f} until the last row)  "
+            f"first row {f['first_row']:5.2f} s  "
             f"outputs {f['outputs']:4.2f} s  csv {f['csv']}  "
             f"{','.join(f['statuses'])}")  # fmt: skip
 
