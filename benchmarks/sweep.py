@@ -20,7 +20,8 @@ Figures per sweep (W its wall time, n its runs, w its worker processes):
 - in the worker: the mean wall of a run from its task to its row, less the loop;
 - CPU: the CPU time of the sweep's own processes (client, forkserver and
   workers) per run, less the loop's own CPU time (the probe's): the overhead
-  without the other sessions' share of the cores, and of it the client's;
+  without the other sessions' share of the cores, and of it the client's
+  (all, and until the last row) and the forkserver's own (its imports);
 - first row: from ``run_sweep`` to the first row (the forkserver's imports,
   the first worker's start and first run); outputs: ``runs.csv``, the figures
   and ``sweep.json``;
@@ -104,12 +105,14 @@ def drive(path: Path, workers: int, out: Path, limit: int | None, cold: bool) ->
     ran, running = time.perf_counter(), cpu_since(cpu)
     sweep_run.write_sweep_outputs(records, sweep, progress, out, {"kind": "benchmark"})
     wall, parent = time.perf_counter() - started, cpu_since(cpu)
+    server, workers_cpu = forkserver_cpu()
     return {
         "wall": wall, "runs": len(records), "workers": workers,
         "loop": mean_of(records, "loop_wall_time"), "loop_cpu": mean_of(records, "loop_cpu_time"),
         "in_worker": statistics.mean(progress.run_wall_times),
         "first_row": arrivals[0] - started, "outputs": wall - (ran - started),
-        "parent_cpu": parent, "parent_cpu_runs": running, "worker_cpu": forkserver_cpu(),
+        "parent_cpu": parent, "parent_cpu_runs": running, "server_cpu": server,
+        "worker_cpu": None if server is None else server + workers_cpu,
         "csv": hashlib.sha256((out / "runs.csv").read_bytes()).hexdigest()[:16],
         "statuses": sorted({str(r["status"]) for r in records.values()}),
     }  # fmt: skip
@@ -140,11 +143,12 @@ def cpu_since(before: os.times_result) -> float:
     return now.user - before.user + now.system - before.system
 
 
-def forkserver_cpu() -> float | None:
-    """Return the CPU time of the forkserver and the workers it reaped [s] (Linux /proc).
+def forkserver_cpu() -> tuple[float, float] | tuple[None, None]:
+    """Return the CPU time of the forkserver and of the workers it reaped [s] (Linux /proc).
 
     The workers have ended (the sweep's executor stops them); the server
     reaps each when it ends, which adds its time to the server's children's.
+    The server's own time is its preload's imports.
     """
     from multiprocessing import forkserver
 
@@ -152,9 +156,10 @@ def forkserver_cpu() -> float | None:
     try:
         fields = Path(f"/proc/{pid}/stat").read_text().rpartition(")")[2].split()
     except (OSError, TypeError):
-        return None
+        return None, None
     ticks = os.sysconf("SC_CLK_TCK")
-    return sum(int(v) for v in fields[11:15]) / ticks  # utime stime cutime cstime
+    own, children = (sum(int(v) for v in fields[i : i + 2]) / ticks for i in (11, 13))
+    return own, children  # utime + stime, cutime + cstime
 
 
 def run_driver(checkout: Path, path: Path, workers: int, out: Path, limit: int | None,
@@ -201,11 +206,12 @@ def line(label: str, f: dict) -> str:
     nan = float("nan")
     cpu = cpu_overhead_ms(f)
     client, client_runs = (f[k] / f["runs"] * 1e3 for k in ("parent_cpu", "parent_cpu_runs"))
+    server = f["server_cpu"] / f["runs"] * 1e3 if f.get("server_cpu") is not None else nan
     return (f"  {label:28s} W {f['wall']:7.2f} s  {f['runs'] / f['wall']:6.2f} runs/s  "
             f"loop {f['loop'] * 1e3 if f['loop'] else nan:7.1f} ms  overhead "
             f"{over if over is not None else nan:+7.1f} ms/run (in the worker "
             f"{inside:+6.1f}; CPU {cpu if cpu is not None else nan:+6.1f}, of it the client "
-            f"{client:4.1f}, {client_runs:4.1f} until the last row)  "
+            f"{client:4.1f}, {client_runs:4.1f} until the last row, the forkserver {server:4.1f})  "
             f"first row {f['first_row']:5.2f} s  "
             f"outputs {f['outputs']:4.2f} s  csv {f['csv']}  "
             f"{','.join(f['statuses'])}")  # fmt: skip
