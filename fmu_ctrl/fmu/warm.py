@@ -35,7 +35,7 @@ import multiprocessing.util
 import os
 import shutil
 import threading
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from contextvars import ContextVar
 from dataclasses import dataclass, field
@@ -167,11 +167,20 @@ _PROCESS_POOL: list[InstancePool] = []
 
 def process_pool() -> InstancePool:
     """Return this process's pool, released when the process ends (a multiprocessing finalizer)."""
-    if not _PROCESS_POOL or _PROCESS_POOL[0].pid != os.getpid():
-        pool = InstancePool()
-        multiprocessing.util.Finalize(pool, pool.close, exitpriority=10)
-        _PROCESS_POOL[:] = [pool]
-    return _PROCESS_POOL[0]
+    return process_object(_PROCESS_POOL, InstancePool)
+
+
+def process_object(holder: list, make: Callable[[], Any]) -> Any:
+    """Return this process's object in `holder`, made by `make` if none or a parent's is there.
+
+    The object has ``pid`` (the process that made it: a forked child makes its
+    own) and ``close()``, called when the process ends (a multiprocessing finalizer).
+    """
+    if not holder or holder[0].pid != os.getpid():
+        made = make()
+        multiprocessing.util.Finalize(made, made.close, exitpriority=10)
+        holder[:] = [made]
+    return holder[0]
 
 
 @contextmanager

@@ -25,12 +25,12 @@ closed when the process ends.  A Dask worker's threads may run two runs of
 one FMU at once: the second starts a child of its own, and only one is kept.
 """
 
-import multiprocessing.util
 import os
 import threading
 
 from fmu_ctrl.fmu.fmi_logging import fmi_settings
 from fmu_ctrl.fmu.preflight import ResolvedFmu
+from fmu_ctrl.fmu.warm import process_object
 from fmu_ctrl.isolation.child import DEFAULT_STALL_TIMEOUT, IsolatedChild
 from fmu_ctrl.scenario.scenario import Scenario
 from fmu_ctrl.sim.recording import SimulationResult
@@ -148,11 +148,7 @@ _CHILDREN: list[KeptChildren] = []
 
 def process_children() -> KeptChildren:
     """Return this process's kept children, closed when the process ends."""
-    if not _CHILDREN or _CHILDREN[0].pid != os.getpid():
-        children = KeptChildren()
-        multiprocessing.util.Finalize(children, children.close, exitpriority=10)
-        _CHILDREN[:] = [children]
-    return _CHILDREN[0]
+    return process_object(_CHILDREN, KeptChildren)
 
 
 def simulate_kept(

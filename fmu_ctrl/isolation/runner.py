@@ -81,8 +81,10 @@ def child_main(
     os.setpgid(0, 0)  # a group of its own: killed as a whole
     fresh_fault_handler()
     tempfile.tempdir = workdir
-    body = run_scenario if scenario is not None else serve_scenarios  # None: a kept child
-    run = partial(body, scenario, fmu, sender, go, calls, logging)
+    run = partial(run_scenario, scenario, fmu, sender, go, calls, logging)
+    if scenario is None:  # a kept child
+        one_run = partial(simulate_and_report, fmu=fmu, sender=sender, calls=calls)
+        run = partial(serve_scenarios, sender, go, logging, one_run)
     if not containment.available():
         die_with_parent(parent)
         status = run()
@@ -191,12 +193,10 @@ def run_scenario(
 
 
 def serve_scenarios(
-    _: None,
-    fmu: ResolvedFmu,
     sender: multiprocessing.connection.Connection,
     go: multiprocessing.connection.Connection,
-    calls: Any,
-    logging: FmiLogging | None = None,
+    logging: FmiLogging | None,
+    one_run: Callable[[Scenario], None],
 ) -> int:
     """Run each scenario the parent sends on `go` until its end of file; return the exit status.
 
@@ -204,7 +204,8 @@ def serve_scenarios(
     FMU's instance is kept between runs and reset, as a sweep worker keeps one
     in its own process (:mod:`fmu_ctrl.fmu.warm`).  The scenarios arrive
     pickled: the parent is fmu-ctrl; what goes the other way is data only.
-    Each run begins with ``started`` and ends with its result or error.
+    Each run begins with ``started`` and ends with its result or error
+    (``one_run``: :func:`simulate_and_report` of the child's FMU).
     """
     from fmu_ctrl.fmu.warm import reusing_instances
     from fmu_ctrl.sim.loops import import_loop_modules
@@ -219,7 +220,7 @@ def serve_scenarios(
             import_loop_modules(scenario.simulation.mode)  # start-up, not a stall (run_scenario)
             sender.send_bytes(protocol.encode_started())
             with reusing_instances():
-                simulate_and_report(scenario, fmu, sender, calls)
+                one_run(scenario)
     except OSError:  # the pipe is gone: nothing more can reach the parent
         return protocol.LOST_PIPE_STATUS
 

@@ -60,15 +60,16 @@ def test_builtin_arm_sweep_warm_equals_cold(tmp_path):
         assert table.count(b",ok,") >= 2
 
 
-def test_vendor_arm_sweep_warm_equals_cold(tmp_path, vendor_fmu_shared):
-    # In the worker's process (isolated runs start a child per run: cold either way).
+@pytest.mark.parametrize("isolate", [False, None])
+def test_vendor_arm_sweep_warm_equals_cold(tmp_path, vendor_fmu_shared, isolate):
+    # In the worker's process, and isolated (None): all three runs in the worker's kept child.
     base = json.loads((SCENARIOS / "vendor_arm.json").read_text())
     base["plant"]["fmu"] = str(vendor_fmu_shared)
     path = write(tmp_path / "vendor.json", {
         "name": "vendor", "base": base, "set": {"simulation.stop_time": 0.3},
         "axes": [{"path": "controller.gamma", "values": [0.4, 0.5, 0.7]}],
     })  # fmt: skip
-    assert assert_warm_is_cold(path, tmp_path, isolate=False).count(b",ok,") == 3
+    assert assert_warm_is_cold(path, tmp_path, isolate).count(b",ok,") == 3
 
 
 def fault_runs(tmp_path: Path, fault_fmu, faults: list[str]) -> Path:
@@ -126,14 +127,3 @@ def test_isolated_runs_keep_their_child_and_a_fault_fails_one_run(tmp_path, faul
     assert [row["status"] for row in warm] == ["failed" if s > 1 else "ok" for s in stops]
     assert why in warm[stops.index(1.5)]["message"]
     assert children == 2  # the first child ran every run up to the fault
-
-
-def test_vendor_arm_isolated_warm_equals_cold(tmp_path, vendor_fmu_shared):
-    # The pythonfmu arm, each run isolated: warm, all three in the worker's kept child.
-    base = json.loads((SCENARIOS / "vendor_arm.json").read_text())
-    base["plant"]["fmu"] = str(vendor_fmu_shared)
-    path = write(tmp_path / "vendor.json", {
-        "name": "vendor", "base": base, "set": {"simulation.stop_time": 0.3},
-        "axes": [{"path": "controller.gamma", "values": [0.4, 0.5, 0.7]}],
-    })  # fmt: skip
-    assert assert_warm_is_cold(path, tmp_path).count(b",ok,") == 3
