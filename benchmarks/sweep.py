@@ -34,6 +34,7 @@ Sweeps: ``mc240`` (default), a fixed Monte Carlo of 240 sampled 5 s runs at
 
     git worktree add --detach /tmp/base $(git merge-base HEAD main)
     python benchmarks/sweep.py --baseline /tmp/base --rounds 3 [--sweep a --workers 2] [--cold]
+    python benchmarks/sweep.py --baseline /tmp/base --sweep a --workers 2 --stop-time 20
 
 ``--cold`` adds this checkout with every run loading its FMU afresh
 (``run_sweep(..., warm=False)``) as a third variant: the warm workers alone.
@@ -70,13 +71,20 @@ MC240 = {
 }  # fmt: skip
 
 
-def sweep_file(name: str, folder: Path) -> Path:
-    """Write the sweep `name` (``mc240`` or ``a``) into `folder`; return its path."""
+def sweep_file(name: str, folder: Path, stop_time: float | None = None) -> Path:
+    """Write the sweep `name` (``mc240`` or ``a``) into `folder`; return its path.
+
+    `stop_time`: every run's ``simulation.stop_time`` instead (the sweep's ``set``).
+    """
     if name == "a":
         document = json.loads(SWEEP_A.read_text())
         document["base"] = str(SWEEP_A.parent / document["base"])
     else:
-        document = MC240
+        document = json.loads(json.dumps(MC240))
+    if stop_time is not None and isinstance(document["set"].get("simulation"), dict):
+        document["set"]["simulation"]["stop_time"] = stop_time  # sweep (a) sets the block
+    elif stop_time is not None:
+        document["set"]["simulation.stop_time"] = stop_time
     path = folder / f"{name}.json"
     path.write_text(json.dumps(document))
     return path
@@ -224,6 +232,7 @@ def main() -> None:
     parser.add_argument("--rounds", type=int, default=3)
     parser.add_argument("--workers", type=int, nargs="+", default=[1, 2])
     parser.add_argument("--limit", type=int, help="only the first runs of the sweep")
+    parser.add_argument("--stop-time", type=float, help="every run's stop time instead [s]")
     parser.add_argument(
         "--cold",
         action="store_true",
@@ -239,7 +248,7 @@ def main() -> None:
     checkouts |= {"baseline": args.baseline} if args.baseline else {}
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
-        path = sweep_file(args.sweep, folder)
+        path = sweep_file(args.sweep, folder, args.stop_time)
         for name, checkout in checkouts.items():  # builds and caches, untimed
             run_driver(checkout, path, 1, folder / f"warmup-{name}", 2, name == "this-cold")
         results: dict[tuple[str, int], list[dict]] = {}
