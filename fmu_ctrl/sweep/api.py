@@ -19,8 +19,9 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from fmu_ctrl.exceptions import ScenarioError
+from fmu_ctrl.scenario.builtin_name import builtin_model_named
 from fmu_ctrl.scenario.overrides import json_value
-from fmu_ctrl.scenario.scenario import BUILTIN_PLANT, resolve_relative
+from fmu_ctrl.scenario.scenario import resolve_relative
 from fmu_ctrl.sweep.file import Sweep, check_run, load_sweep, run_id, sweep_from_document
 
 if TYPE_CHECKING:
@@ -225,7 +226,7 @@ def scenario_document(given: Mapping[str, Any], index: int, base_dir: Path) -> d
     document = json_value(copy.deepcopy(dict(given)), source, "")
     plant = document.get("plant") if isinstance(document, dict) else None
     fmu = plant.get("fmu") if isinstance(plant, dict) else None
-    if isinstance(fmu, str) and fmu != BUILTIN_PLANT and not fmu.startswith(f"{BUILTIN_PLANT}:"):
+    if isinstance(fmu, str) and builtin_model_named(fmu) is None:
         plant["fmu"] = str(resolve_relative(base_dir / "scenario.json", fmu))
     check_run(document, str(base_dir / "scenario.json"), source)
     return document

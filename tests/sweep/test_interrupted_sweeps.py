@@ -54,4 +54,5 @@ def test_an_interrupted_sweep_leaves_no_temporary_folder(tmp_path, fault_fmu, sc
         proc.wait()
     assert proc.returncode == 130, err
     assert "Traceback" not in err
-    assert sorted(p.name for p in scratch.iterdir()) == []
+    # The whole tree left, if any: which process still wrote there says where to look.
+    assert sorted(str(p.relative_to(scratch)) for p in scratch.rglob("*")) == [], err
