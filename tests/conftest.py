@@ -154,6 +154,17 @@ def pytest_addoption(parser: pytest.Parser) -> None:
     )  # fmt: skip
 
 
+def pytest_configure(config: pytest.Config) -> None:
+    """Keep the longest-files-first order of collection for ``--dist loadfile``.
+
+    pytest-xdist (3.6 and later) re-sorts the files by their number of tests
+    unless told ``--no-loadscope-reorder``, which would put a long file of few
+    tests (a sweep, a study) last, on one worker, while the other idles.
+    """
+    if hasattr(config.option, "loadscopereorder"):
+        config.option.loadscopereorder = False
+
+
 def stored_durations() -> dict[str, dict[str, float]]:
     """Return the stored ``{"files": {path: s}, "tests": {nodeid: s}}`` (empty if none)."""
     try:

@@ -6,6 +6,8 @@ import pytest
 from helpers import run_cli
 from helpers.tune_cases import tune_file
 
+from fmu_ctrl.cli.main import main
+
 
 @pytest.fixture(scope="module")
 def finished(tmp_path_factory):
@@ -42,9 +44,12 @@ def test_tune_writes_the_best_block_trials_figures_review_and_held_out_check(fin
 
 def test_a_second_study_without_resume_replaces_the_first(finished):
     done, folder = finished
-    again = run_cli("tune", folder / "tune.json", "-o", folder / "out", "--quiet")
+    # One batch (--trials 2) is enough to replace the first study's four trials.
+    again = run_cli("tune", folder / "tune.json", "-o", folder / "out", "--quiet", "--trials", "2")
     assert again.returncode == 0, again.stderr
-    assert json.loads((folder / "out" / "tune.json").read_text())["trials"]["resumed"] == 0
+    trials = json.loads((folder / "out" / "tune.json").read_text())["trials"]
+    assert trials["resumed"] == 0
+    assert len((folder / "out" / "trials.csv").read_text().splitlines()) == 1 + 2
 
 
 def test_a_users_file_of_a_result_name_is_refused(tmp_path):
@@ -89,11 +94,15 @@ BAD = [
 
 
 @pytest.mark.parametrize(("change", "message"), BAD, ids=[m.split(":")[0] for _, m in BAD])
-def test_bad_tuning_file_is_one_line_naming_the_field(tmp_path, change, message):
+def test_bad_tuning_file_is_one_line_naming_the_field(tmp_path, change, message, capsys):
+    """In this process (the CLI's own main): each process of ``tune`` imports optuna and
+    scipy.stats before it reads the file; the console's exit status and stderr are
+    those of the run_cli tests below."""
     path = tune_file(tmp_path, **change)
-    done = run_cli("tune", path, "-o", tmp_path / "out")
-    assert done.returncode == 2, done.stderr
-    lines = done.stderr.splitlines()
+    status = main(["tune", str(path), "-o", str(tmp_path / "out")])
+    err = capsys.readouterr().err
+    assert status == 2, err
+    lines = err.splitlines()
     assert len(lines) == 1 and lines[0].startswith(f"fmu-ctrl: error: {path}: "), lines
     assert message in lines[0]
     assert not (tmp_path / "out").exists()
