@@ -137,8 +137,11 @@ def restore_sys_path() -> Iterator[None]:
 #: seconds: the order of collection and the ``slow`` marker come from it, not from a
 #: hand-kept list.
 DURATIONS = Path(__file__).resolve().parent / "data" / "durations.json"
-#: A test at least this long (in the stored run) is marked ``slow``.
-SLOW_SECONDS = 1.0
+#: The share of the stored suite time left to the tests not marked ``slow``: the
+#: longest tests are ``slow`` until the rest add up to at most this much, so the
+#: inner loop (``-m "not slow and not subprocess"``, serial) stays a small part of
+#: the full suite (two workers) however the tests' times change.
+FAST_SHARE = 0.05
 #: Module-level names that say a test module starts processes (the CLI, children, workers).
 SPAWNS = ("run_cli", "subprocess", "processes_marked", "Popen", "LocalCluster")
 #: Fixtures that compile C (the built-in and fault FMUs, the controller library).
@@ -183,8 +186,9 @@ def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
     """
     durations = stored_durations()
     items.sort(key=lambda item: -durations["files"].get(file_id(item), 0.0))
+    slow = slow_seconds(durations["tests"])
     for item in items:
-        if durations["tests"].get(item.nodeid, 0.0) >= SLOW_SECONDS:
+        if durations["tests"].get(item.nodeid, 0.0) >= slow:
             item.add_marker(pytest.mark.slow)
         module = vars(item.module) if item.module is not None else {}
         if any(name in module for name in SPAWNS):
@@ -193,6 +197,20 @@ def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
             item.add_marker(pytest.mark.dask)
         if COMPILES & set(getattr(item, "fixturenames", ())):
             item.add_marker(pytest.mark.needs_cc)
+
+
+def slow_seconds(tests: dict[str, float]) -> float:
+    """Return the stored time from which a test is ``slow``: the shorter ones sum to FAST_SHARE.
+
+    The threshold comes from the stored run alone, not a hand-kept number: a
+    uniformly slower machine (a loaded one) scales it with the times it divides.
+    """
+    budget, total = FAST_SHARE * sum(tests.values()), 0.0
+    for seconds in sorted(tests.values()):
+        total += seconds
+        if total > budget:
+            return seconds
+    return float("inf")
 
 
 def file_id(item: pytest.Item) -> str:
