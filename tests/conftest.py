@@ -5,6 +5,7 @@ The FMUs are built once per session (the built-in ones hash-cached in
 helpers (paths, running the CLI) are in the ``helpers`` package.
 """
 
+import fcntl
 import json
 import sys
 import uuid
@@ -22,16 +23,25 @@ from fmu_ctrl.builtin.build import builtin_plant_fmu
 
 
 @pytest.fixture(scope="session")
-def paper_run(tmp_path_factory: pytest.TempPathFactory, plant_fmu_path: Path) -> tuple[int, Path]:
+def paper_run(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory,
+              plant_fmu_path: Path) -> tuple[int, Path]:  # fmt: skip
     """``fmu-ctrl simulate scenarios/paper.json`` in full (20 s, figures): status and folder.
 
-    One run per worker, shared by every test that reads the paper run's results
-    (read-only: copy before changing anything).
+    One run for the whole test session, shared by every test that reads the
+    paper run's results (read-only: copy before changing anything): the first
+    pytest-xdist worker to need it runs it under a lock in the folder all
+    workers share, the others wait for it and read its status.
     """
     from fmu_ctrl.cli.main import main
 
-    out = tmp_path_factory.mktemp("paper")
-    return main(["simulate", str(PAPER), "--out", str(out), "--quiet"]), out
+    base = tmp_path_factory.getbasetemp()
+    shared = base.parent if hasattr(request.config, "workerinput") else base
+    out, status = shared / "paper_run", shared / "paper_run.status"
+    with (shared / "paper_run.lock").open("w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)  # released when the file closes
+        if not status.exists():
+            status.write_text(str(main(["simulate", str(PAPER), "--out", str(out), "--quiet"])))
+    return int(status.read_text()), out
 
 
 @pytest.fixture(scope="session")
