@@ -196,9 +196,10 @@ def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
     """
     durations = stored_durations()
     items.sort(key=lambda item: -durations["files"].get(file_id(item), 0.0))
-    slow = slow_seconds(durations["tests"])
+    slow, means = slow_seconds(durations["tests"]), file_means(durations["tests"])
     for item in items:
-        if durations["tests"].get(item.nodeid, 0.0) >= slow:
+        # A test the stored run does not know counts as its file's mean test.
+        if durations["tests"].get(item.nodeid, means.get(file_id(item), 0.0)) >= slow:
             item.add_marker(pytest.mark.slow)
         module = vars(item.module) if item.module is not None else {}
         if any(name in module for name in SPAWNS):
@@ -221,6 +222,14 @@ def slow_seconds(tests: dict[str, float]) -> float:
         if total > budget:
             return seconds
     return float("inf")
+
+
+def file_means(tests: dict[str, float]) -> dict[str, float]:
+    """Return each stored file's mean test time (``tests/sim/test_sampled.py`` -> seconds)."""
+    sums: dict[str, list[float]] = {}
+    for nodeid, seconds in tests.items():
+        sums.setdefault(nodeid.split("::", 1)[0], []).append(seconds)
+    return {path: sum(times) / len(times) for path, times in sums.items()}
 
 
 def file_id(item: pytest.Item) -> str:
