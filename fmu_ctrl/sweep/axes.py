@@ -13,7 +13,6 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from scipy.stats import ortho_group, qmc
 
 from fmu_ctrl.exceptions import ScenarioError
 
@@ -152,6 +151,9 @@ def check_finite(value: Any, source: str, where: str) -> None:
 def unit_samples(sampling: str, samples: int, dimensions: int, seed: int) -> np.ndarray:
     """Return `samples` points of the unit cube, shape (samples, dimensions)."""
     if sampling == "latin_hypercube":
+        # Imported here: scipy.stats takes a second to import and most sweeps never need it.
+        from scipy.stats import qmc
+
         return qmc.LatinHypercube(d=dimensions, seed=np.random.default_rng(seed)).random(samples)
     return np.random.default_rng(seed).random((samples, dimensions))
 
@@ -206,6 +208,8 @@ def random_kappa(n: int, spec: dict[str, Any], u: float, rng: np.random.Generato
     low, high = spec.get("eigenvalues", DEFAULT_KAPPA_RANGE)
     definite = spec["definite"]
     sign = -1.0 if definite == "negative" or (definite == "either" and u < 0.5) else 1.0
+    from scipy.stats import ortho_group  # as qmc: only a random-kappa axis needs it
+
     q = ortho_group.rvs(n, random_state=rng) if n > 1 else np.ones((1, 1))
     symmetric = q @ np.diag(rng.uniform(low, high, n)) @ q.T
     b = rng.uniform(-1.0, 1.0, (n, n)) * spec.get("skew", 0.0)
