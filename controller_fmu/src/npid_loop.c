@@ -1,7 +1,8 @@
 /*
  * npid_loop.c - chunks of the sampled closed loop (see npid_loop.h).  Each
  * step does, in this order, what CompiledSampledRun.raw_loop does in Python:
- * read, (estimate,) sample, write, record, check, advance.
+ * read, (estimate,) sample, write, record, check, advance (doSteps, or the
+ * model-exchange integration of HeldInputIntegration.advance).
  */
 #include <math.h>
 
@@ -113,6 +114,17 @@ static int write_command(NpidLoop *loop, double t)
     return loop->set_real(loop->component, loop->vr_u, loop->n_u, loop->u_plant);
 }
 
+/* Count one call toward the beat; return whether the beat callback asked to stop. */
+static int beat_stops(NpidLoop *loop)
+{
+    if (++loop->since_beat >= loop->beat_every && loop->beat != NULL) {
+        long calls = loop->since_beat;
+        loop->since_beat = 0;
+        return loop->beat(calls);
+    }
+    return 0;
+}
+
 /* fmi2DoStep `substeps` times over [t, t + h]; return an event or CHUNK_DONE. */
 static int advance_plant(NpidLoop *loop, double t)
 {
@@ -129,12 +141,8 @@ static int advance_plant(NpidLoop *loop, double t)
             loop->t_input = start + loop->step;
         }
         status = loop->do_step(loop->component, start, loop->step, 1);
-        if (++loop->since_beat >= loop->beat_every && loop->beat != NULL) {
-            long calls = loop->since_beat;
-            loop->since_beat = 0;
-            if (loop->beat(calls)) {
-                return NPID_LOOP_STOPPED;
-            }
+        if (beat_stops(loop)) {
+            return NPID_LOOP_STOPPED;
         }
         if (status > NPID_LAST_GOOD_STATUS) {
             loop->status = status;
@@ -143,6 +151,97 @@ static int advance_plant(NpidLoop *loop, double t)
         }
     }
     return NPID_LOOP_CHUNK_DONE;
+}
+
+/* Keep why model-exchange call `call` failed (`code`: 0 in a right-hand side, 1 while
+ * completing a step); return the event. */
+static int model_failed(NpidLoop *loop, int call, int code, int status, double t)
+{
+    loop->failed_call = call;
+    loop->code = code;
+    loop->status = status;
+    loop->t_failed = t;
+    return NPID_LOOP_MODEL_FAILED;
+}
+
+/* Set the FMU's time and states (ModelExchangePlant.set_time_and_states); return 0, or the
+ * NPID_CALL_* that failed with its status in *status. */
+static int set_point(NpidLoop *loop, double t, const double *x, int *status)
+{
+    *status = loop->set_time(loop->component, t);
+    if (*status > NPID_LAST_GOOD_STATUS) {
+        return NPID_CALL_SET_TIME;
+    }
+    *status = loop->set_states(loop->component, x, (size_t)loop->integrator->n);
+    return *status > NPID_LAST_GOOD_STATUS ? NPID_CALL_SET_STATES : 0;
+}
+
+/* The held-input right-hand side: the FMU's derivatives at (t, x), the command as last set
+ * (HeldInputIntegration._plant_derivative); nonzero stops the integration, the event kept. */
+static int model_derivatives(void *context, double t, const double *x, double *dx)
+{
+    NpidLoop *loop = context;
+    int status, call = set_point(loop, t, x, &status);
+
+    if (call != 0) {
+        loop->pending = model_failed(loop, call, 0, status, t);
+        return 1;
+    }
+    if (beat_stops(loop)) {
+        loop->pending = NPID_LOOP_STOPPED;
+        return 1;
+    }
+    status = loop->get_derivatives(loop->component, dx, (size_t)loop->integrator->n);
+    if (status > NPID_LAST_GOOD_STATUS) {
+        loop->pending = model_failed(loop, NPID_CALL_DERIVATIVES, 0, status, t);
+        return 1;
+    }
+    return 0;
+}
+
+/* End the integrator step at (t, x) as ModelExchangePlant.completed_integrator_step does:
+ * the outputs evaluated there, then fmi2CompletedIntegratorStep; return an event. */
+static int complete_step(NpidLoop *loop, double t)
+{
+    int enter_event = 0, terminate = 0, status, call = set_point(loop, t, loop->x, &status);
+
+    if (call == 0) {
+        status = loop->get_real(loop->component, loop->vr_y, loop->n_y, loop->y);
+        call = status > NPID_LAST_GOOD_STATUS ? NPID_CALL_GET_REAL : 0;
+    }
+    if (call != 0) {
+        return model_failed(loop, call, 1, status, t);
+    }
+    if (beat_stops(loop)) { /* the plant's _call beats before the call */
+        return NPID_LOOP_STOPPED;
+    }
+    status = loop->completed_step(loop->component, 1, &enter_event, &terminate);
+    if (status > NPID_LAST_GOOD_STATUS) {
+        return model_failed(loop, NPID_CALL_COMPLETED, 1, status, t);
+    }
+    if (terminate || enter_event) {
+        loop->code = terminate ? 1 : 2;
+        loop->t_failed = t;
+        return NPID_LOOP_MODEL_ASKED;
+    }
+    return NPID_LOOP_CHUNK_DONE;
+}
+
+/* Integrate the model-exchange plant over [t, t + h], u held; return an event or CHUNK_DONE. */
+static int advance_model(NpidLoop *loop, double t)
+{
+    const double t_end = t + loop->period;
+    int code = held_dopri5_advance(loop->integrator, model_derivatives, loop, t, t_end, loop->x);
+
+    if (code == HELD_DOPRI5_STOPPED) {
+        return loop->pending;
+    }
+    if (code != HELD_DOPRI5_DONE) {
+        loop->code = code;
+        loop->t_failed = t;
+        return NPID_LOOP_INTEGRATION_FAILED;
+    }
+    return complete_step(loop, t_end);
 }
 
 /* One control step at loop->k; return an event, or CHUNK_DONE to go on. */
@@ -189,7 +288,7 @@ static int one_step(NpidLoop *loop)
     if (last) {
         return NPID_LOOP_FINISHED;
     }
-    return advance_plant(loop, t);
+    return loop->set_time != NULL ? advance_model(loop, t) : advance_plant(loop, t);
 }
 
 NPID_LOOP_EXPORT int npid_loop_run(NpidLoop *loop, long k_end)

@@ -60,7 +60,7 @@ LAW_SOURCES = ("npid_law.c", "npid_law.h")
 #: The baselines' samplers (fmu_ctrl/compiled/known_sign.py, computed_torque.py).
 BASELINE_SOURCES = ("kps_sampler.c", "kps_sampler.h", "ct_sampler.c", "ct_sampler.h")
 #: Whole chunks of the sampled loop (fmu_ctrl/compiled/loop.py).
-LOOP_SOURCES = ("npid_loop.c", "npid_loop.h")
+LOOP_SOURCES = ("npid_loop.c", "npid_loop.h", "held_dopri5.c", "held_dopri5.h")
 #: The sign-switching PID's equations and its sampler glue (fmu_ctrl/compiled/switching.py).
 SWITCHING_EQUATION_SOURCES = ("sign_switching.c", "sign_switching.h", "switching_deployment.c",
                               "switching_deployment.h")  # fmt: skip

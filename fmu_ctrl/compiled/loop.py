@@ -1,7 +1,10 @@
 """Whole chunks of the sampled closed loop in C (``controller_fmu/src/npid_loop.c``).
 
 One foreign call runs many control steps: the plant FMU's ``fmi2GetReal``,
-``fmi2SetReal`` and ``fmi2DoStep`` called through the function pointers that
+``fmi2SetReal`` and ``fmi2DoStep`` (or, for a model-exchange plant, the
+period integrated over its ``fmi2GetDerivatives`` by ``held_dopri5.c`` as
+:class:`fmu_ctrl.sim.sampled.HeldInputIntegration` integrates it) called
+through the function pointers that
 :func:`fmu_ctrl.fmu.raw_fmi.loop_handover` hands over, the compiled
 controller's sample (``npid_sample``, ``ssw_sample``, ``kps_sample`` or ``ct_sample``), the velocity
 estimator, the results rows written into a buffer and every per-step limit
@@ -19,12 +22,12 @@ from ctypes import POINTER, c_long, c_uint, c_void_p
 
 from fmu_ctrl.compiled.controller import CompiledController, doubles, typed_function
 from fmu_ctrl.compiled.layout import Doubles, term_offsets
-from fmu_ctrl.compiled.mirrors import BEAT, NpidLoop
+from fmu_ctrl.compiled.mirrors import BEAT, LOOP_EVENTS, HeldDopri5, NpidLoop
 from fmu_ctrl.fmu.raw_fmi import LoopHandover
 
-#: Events returned by ``npid_loop_run`` (``NPID_LOOP_*`` in ``npid_loop.h``).
-(CHUNK_DONE, FINISHED, ROW_LIMIT, COMMAND, NONFINITE, GET_FAILED, SET_FAILED,
- STEP_FAILED, STOPPED) = range(9)  # fmt: skip
+#: Events returned by ``npid_loop_run`` (``NPID_LOOP_*`` in ``npid_loop.h``, LOOP_EVENTS' order).
+(CHUNK_DONE, FINISHED, ROW_LIMIT, COMMAND, NONFINITE, GET_FAILED, SET_FAILED, STEP_FAILED,
+ STOPPED, MODEL_FAILED, INTEGRATION_FAILED, MODEL_ASKED) = range(len(LOOP_EVENTS))  # fmt: skip
 #: Velocity estimators in C (``NPID_MEASURED`` ...), by the scenario's kind.
 ESTIMATORS = {None: 0, "backward_difference": 1, "filtered_derivative": 2}
 #: Steps of the first chunk; then each chunk is sized to take about CHUNK_SECONDS.
@@ -87,7 +90,9 @@ class ChunkLoop:
             estimator=ESTIMATORS[kind], decay=decay, q_previous=self.q_previous,
             qd_estimate=self.qd_estimate, period=grid["period"],
             step=grid["period"] / grid["substeps"], substeps=grid["substeps"],
-            total=grid["total"], record_every=grid["record_every"],
+            total=grid["total"], record_every=grid["record_every"], set_time=h.set_time,
+            set_states=h.set_states, get_derivatives=h.get_derivatives,
+            completed_step=h.completed_step,
         )  # fmt: skip
         self._run = typed_function("npid_loop_run", NpidLoop, c_long)
 
@@ -144,6 +149,28 @@ class ChunkLoop:
         loop.u_plant, loop.u = loop.u, ctypes.cast(command, Doubles)
         loop.disturbance_rows, loop.t_input = len(times), 0.0
 
+    def integrate_model(self, states: list[float], settings: dict[str, float]) -> None:
+        """Have the loop integrate a model-exchange plant over each period (``held_dopri5.h``).
+
+        Parameters
+        ----------
+        states : list of float
+            The plant's continuous states at the first sample.
+        settings : dict
+            ``rtol``, ``atol``, ``first_step``, ``max_steps``
+            (:meth:`fmu_ctrl.sim.sampled.HeldInputIntegration.settings`).
+        """
+        n = len(states)
+        self._states, self._work = doubles(states), doubles(10 * n)  # C points into both
+        self.integrator = HeldDopri5(n=n, work=ctypes.cast(self._work, Doubles), **settings)
+        self.loop.integrator = ctypes.pointer(self.integrator)
+        self.loop.x = ctypes.cast(self._states, Doubles)
+
+    @property
+    def rhs_evaluations(self) -> int:
+        """Return the right-hand sides the model-exchange integration evaluated so far."""
+        return self.integrator.evaluations
+
     def start_estimator(self, q0: list[float]) -> None:
         """Start the estimator at rest at the positions `q0`."""
         self.q_previous[:] = q0
@@ -160,7 +187,7 @@ class ChunkLoop:
         return rows
 
     def take_do_steps(self) -> int:
-        """Return the fmi2DoStep calls made and not yet told to the beat callback."""
+        """Return the doStep (or derivative) calls made and not yet told to the beat callback."""
         calls, self.loop.since_beat = self.loop.since_beat, 0
         return calls
 

@@ -3,8 +3,8 @@
 The one place the C layouts are written down on the Python side: the structs of
 ``controller_fmu/src`` (``nussbaum_pid.h``, ``npid_table.h``, ``npid_deployment.h``,
 ``npid_sampler.h``, ``sign_switching.h``, ``ssw_sampler.h``, ``npid_law.h``,
-``npid_loop.h``, ``kps_sampler.h``, ``ct_sampler.h``) and the numbers C and Python
-both use.  Each mirror is made from one line of declarations in C order
+``held_dopri5.h``, ``npid_loop.h``, ``kps_sampler.h``, ``ct_sampler.h``) and the numbers C and
+Python both use.  Each mirror is made from one line of declarations in C order
 (:data:`DECLARATIONS`, read by :func:`mirror`), so a struct is written once here.
 :func:`check_mirrors` has the C compiler compare every field's offset, every
 struct's size, the terms array's positions and those numbers with the headers
@@ -30,11 +30,21 @@ ANTI_WINDUP_NUMBERS: dict[str, int] = {"none": 1, "conditional": 2, "freeze": 3}
 DISCRETIZATION_NUMBERS: dict[str, int] = {"euler": 1, "exact": 2}
 assert set(ANTI_WINDUP_NUMBERS) == set(ANTI_WINDUP)
 assert set(DISCRETIZATION_NUMBERS) == set(DISCRETIZATIONS)
+#: What ends a call of ``npid_loop_run`` (``NPID_LOOP_*``, numbered from 0 in this order).
+LOOP_EVENTS = ("CHUNK_DONE", "FINISHED", "ROW_LIMIT", "COMMAND", "NONFINITE", "GET_FAILED",
+               "SET_FAILED", "STEP_FAILED", "STOPPED", "MODEL_FAILED", "INTEGRATION_FAILED",
+               "MODEL_ASKED")  # fmt: skip
+#: The model-exchange calls a ``NPID_LOOP_MODEL_FAILED`` names (``NPID_CALL_*``, from 1).
+LOOP_CALLS = ("fmi2SetTime", "fmi2SetContinuousStates", "fmi2GetDerivatives", "fmi2GetReal",
+              "fmi2CompletedIntegratorStep")  # fmt: skip
+LOOP_CALL_NAMES = ("SET_TIME", "SET_STATES", "DERIVATIVES", "GET_REAL", "COMPLETED")
 #: Each of those numbers by the name of its C constant (checked against C: ``constant_checks``).
 C_CONSTANTS: dict[str, int] = {
     **{NUSSBAUM_REGISTRY[name].c_name: i for name, i in NUSSBAUM_NUMBERS.items()},
     **{f"NPID_AW_{name.upper()}": i for name, i in ANTI_WINDUP_NUMBERS.items()},
     **{f"NPID_{name.upper()}": i for name, i in DISCRETIZATION_NUMBERS.items()},
+    **{f"NPID_LOOP_{name}": i for i, name in enumerate(LOOP_EVENTS)},
+    **{f"NPID_CALL_{name}": i + 1 for i, name in enumerate(LOOP_CALL_NAMES)},
 }
 #: ``NpidBeat`` of ``npid_loop.h``: told of fmi2DoStep calls made in C, nonzero stops the loop.
 BEAT = ctypes.CFUNCTYPE(c_int, c_long)
@@ -76,6 +86,8 @@ DECLARATIONS: dict[str, str] = {
     "NpidParameters reference; double* scratch",
     "NpidLaw": "NpidParameters p; double* q, qd, measured; int n_measured; double* u_out, "
     "terms, scratch",
+    "HeldDopri5": "int n; double rtol, atol, first_step; long max_steps; double* work; "
+    "long evaluations",
     "NpidLoop": "void* component, get_real, set_real, do_step; uint* vr_y; size_t n_y; "
     "double* y; uint* vr_u; size_t n_u; double* u; int torques; void* sample, sampler; "
     "int* advance; int joints, estimator; double decay; double* q_previous, qd_estimate; "
@@ -83,7 +95,9 @@ DECLARATIONS: dict[str, str] = {
     "void** columns; double* rows; long capacity, count; int q_column, u_column, zeta_column; "
     "double max_abs_q, max_abs_u, max_zeta; long k; int code, status; double t_failed; "
     "NpidBeat beat; long beat_every, since_beat; int disturbance_rows; "
-    "double* disturbance_times, disturbance_values, u_plant; double t_input",
+    "double* disturbance_times, disturbance_values, u_plant; double t_input; "
+    "void* set_time, set_states, get_derivatives, completed_step; HeldDopri5* integrator; "
+    "double* x; int failed_call, pending",
 }
 
 
@@ -106,15 +120,15 @@ def mirror(name: str) -> type[Structure]:
 
 
 (NpidTable, NpidParameters, NpidDeployment, NpidDeploymentState, NpidSamplerIo, NpidSampler,
- SswParameters, SswSampler, KpsSampler, CtSampler, NpidLaw,
+ SswParameters, SswSampler, KpsSampler, CtSampler, NpidLaw, HeldDopri5,
  NpidLoop) = map(mirror, DECLARATIONS)  # fmt: skip
 # Each name is bound to the mirror of that name (the order above is DECLARATIONS').
 assert all(globals()[name] is FIELD_TYPES[name] for name in DECLARATIONS)
 
 #: Every mirror with its C name, and the headers that declare them all.
 MIRRORS: tuple[Mirror, ...] = tuple((FIELD_TYPES[name], name) for name in DECLARATIONS)
-HEADERS = ("npid_sampler.h", "ssw_sampler.h", "npid_law.h", "npid_loop.h", "kps_sampler.h",
-           "ct_sampler.h")  # fmt: skip
+HEADERS = ("npid_sampler.h", "ssw_sampler.h", "npid_law.h", "held_dopri5.h", "npid_loop.h",
+           "kps_sampler.h", "ct_sampler.h")  # fmt: skip
 
 
 def check_mirrors(include: Path, cache: Path) -> None:

@@ -170,10 +170,24 @@ class ModelExchangePlant(PlantFMU):
         enter_event, terminate = self._call(
             f"{self._fmi}CompletedIntegratorStep", self._fmu.completedIntegratorStep
         )
-        if terminate:
-            raise SimulationError(f"{self.path.name}: the FMU asked to terminate at t = {t:g}")
-        if enter_event:
-            raise SimulationError(f"{self.path.name}: the FMU asked for an event at t = {t:g}")
+        if terminate or enter_event:
+            raise step_end_refusal(self.path.name, t, terminate)
+
+
+def step_end_refusal(name: str, t: float, terminate: bool) -> SimulationError:
+    """Return the error of an FMU that ends an integrator step asking to terminate or for an event.
+
+    Parameters
+    ----------
+    name : str
+        The FMU file's name.
+    t : float
+        The step's end.
+    terminate : bool
+        True if it asked to terminate, False if it asked for an event.
+    """
+    what = "to terminate" if terminate else "for an event"
+    return SimulationError(f"{name}: the FMU asked {what} at t = {t:g}")
 
 
 class CoSimulationPlant(PlantFMU):

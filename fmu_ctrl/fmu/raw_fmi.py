@@ -101,13 +101,18 @@ def raw_calls(plant: CoSimulationPlant) -> RawCalls:
 
 @dataclass(frozen=True)
 class LoopHandover(PlantBuffers):
-    """What a loop written in C needs of an open co-simulation plant.
+    """What a loop written in C needs of an open FMI 2.0 plant.
 
     Attributes
     ----------
-    get_real, set_real, do_step : int
-        Addresses of ``fmi2GetReal``, ``fmi2SetReal`` and ``fmi2DoStep`` in the FMU's
-        loaded library (valid while the plant is open).
+    get_real, set_real : int
+        Addresses of ``fmi2GetReal`` and ``fmi2SetReal`` in the FMU's loaded library (valid
+        while the plant is open).
+    do_step : int
+        Co-simulation: the address of ``fmi2DoStep`` (else 0).
+    set_time, set_states, get_derivatives, completed_step : int
+        Model exchange: the addresses of ``fmi2SetTime``, ``fmi2SetContinuousStates``,
+        ``fmi2GetDerivatives`` and ``fmi2CompletedIntegratorStep`` (else 0).
     torques : int or None
         Where the torques start in the output buffer (None: no torques mapped).
     """
@@ -115,23 +120,43 @@ class LoopHandover(PlantBuffers):
     get_real: int = 0
     set_real: int = 0
     do_step: int = 0
+    set_time: int = 0
+    set_states: int = 0
+    get_derivatives: int = 0
+    completed_step: int = 0
     torques: int | None = None
 
 
-def loop_handover(plant: CoSimulationPlant) -> LoopHandover:
-    """Return the function addresses, instance and buffers of an open co-simulation plant.
+#: The :class:`LoopHandover` fields each interface fills, with the fmi2 function each holds.
+HANDOVER_FUNCTIONS: dict[type, dict[str, str]] = {
+    CoSimulationPlant: {"get_real": "fmi2GetReal", "set_real": "fmi2SetReal",
+                        "do_step": "fmi2DoStep"},
+    ModelExchangePlant: {"get_real": "fmi2GetReal", "set_real": "fmi2SetReal",
+                         "set_time": "fmi2SetTime", "set_states": "fmi2SetContinuousStates",
+                         "get_derivatives": "fmi2GetDerivatives",
+                         "completed_step": "fmi2CompletedIntegratorStep"},
+}  # fmt: skip
+
+
+def loop_handover(plant: CoSimulationPlant | ModelExchangePlant) -> LoopHandover:
+    """Return the function addresses, instance and buffers of an open FMI 2.0 plant.
 
     Raises
     ------
     SimulationError
         If the installed fmpy keeps its ctypes functions elsewhere.
     """
-    get_real, set_real, do_step = (
-        ctypes.cast(f, ctypes.c_void_p).value for f in ctypes_functions(plant, FUNCTIONS)
-    )
+    fields = HANDOVER_FUNCTIONS[interface_class(plant)]
+    functions = ctypes_functions(plant, tuple(fields.values()))
+    addresses = {field: ctypes.cast(f, ctypes.c_void_p).value
+                 for field, f in zip(fields, functions, strict=True)}  # fmt: skip
     torques = plant._torques.start if plant.has_torques else None
-    return LoopHandover(get_real=get_real, set_real=set_real, do_step=do_step, torques=torques,
-                        **plant_buffers(plant))  # fmt: skip
+    return LoopHandover(torques=torques, **addresses, **plant_buffers(plant))
+
+
+def interface_class(plant: PlantFMU) -> type:
+    """Return :class:`CoSimulationPlant` or :class:`ModelExchangePlant`, the one `plant` is."""
+    return CoSimulationPlant if isinstance(plant, CoSimulationPlant) else ModelExchangePlant
 
 
 def ctypes_functions(plant: PlantFMU, names: tuple[str, ...]) -> list[Any]:

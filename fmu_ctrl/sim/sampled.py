@@ -79,19 +79,31 @@ class HeldInputPlant:
 
 
 class HeldInputIntegration(HeldInputPlant):
-    """A model-exchange plant integrated by ``dopri5`` over each period, restarted per sample."""
+    """A model-exchange plant integrated by ``dopri5`` over each period, restarted per sample.
+
+    The loop in C integrates with the same settings (:meth:`settings`) and the same arithmetic
+    (``controller_fmu/src/held_dopri5.c``), so its states are these doubles.
+    """
 
     plant: ModelExchangePlant
+    #: dopri5's ``nsteps``: attempted steps within one period before it gives up.
+    MAX_STEPS = 10_000
 
     def __init__(
         self, plant: PlantFMU, period: float, substeps: int, rtol: float, atol: float
     ) -> None:
         super().__init__(plant, period, substeps, rtol, atol)
+        self.rtol, self.atol = rtol, atol
         self.rhs_evaluations = 0
-        self._x = self.plant.states()
+        self.states = self.plant.states()
         self._integrator = ode(self._plant_derivative).set_integrator(
-            "dopri5", rtol=rtol, atol=atol, nsteps=10_000, first_step=period
+            "dopri5", rtol=rtol, atol=atol, nsteps=self.MAX_STEPS, first_step=period
         )  # first_step: skip dopri5's initial-step estimate, it costs two evaluations
+
+    def settings(self) -> dict[str, float]:
+        """Return the integration's settings as ``HeldDopri5`` takes them (``held_dopri5.h``)."""
+        return {"rtol": self.rtol, "atol": self.atol, "first_step": self.period,
+                "max_steps": self.MAX_STEPS}  # fmt: skip
 
     def _plant_derivative(self, t: float, x: np.ndarray) -> list[float]:
         self.rhs_evaluations += 1
@@ -101,18 +113,23 @@ class HeldInputIntegration(HeldInputPlant):
     def advance(self, t: float) -> None:
         """Advance the plant from t to t + h."""
         integrator = self._integrator
-        integrator.set_initial_value(self._x, t)  # restart: u jumps at every sample
-        self._x = integrator.integrate(t + self.period)
+        integrator.set_initial_value(self.states, t)  # restart: u jumps at every sample
+        self.states = integrator.integrate(t + self.period)
         if not integrator.successful():
-            raise SimulationError(
-                f"plant integration (dopri5) failed between t = {t:.6g} and "
-                f"{t + self.period:.6g} s (code {integrator.get_return_code()})"
-            )
-        self.plant.completed_integrator_step(t + self.period, self._x)
+            raise integration_failure(t, self.period, integrator.get_return_code())
+        self.plant.completed_integrator_step(t + self.period, self.states)
 
     def statistics(self, steps: int) -> dict[str, int]:
         """Return the work counters of the run."""
         return {"control_steps": steps, "plant_rhs_evaluations": self.rhs_evaluations}
+
+
+def integration_failure(t: float, period: float, code: int) -> SimulationError:
+    """Return the error of a held-input integration from `t` that ended with dopri5's `code`."""
+    return SimulationError(
+        f"plant integration (dopri5) failed between t = {t:.6g} and "
+        f"{t + period:.6g} s (code {code})"
+    )
 
 
 class HeldInputSteps(HeldInputPlant):

@@ -10,6 +10,12 @@ plant's output buffer and writes u into its input buffer: no Python float
 crosses the step except at recorded samples.  Any other plant goes through
 the plant's methods, as the Python loop does.  Results equal the Python
 loop's to rounding (the tests hold q and u to 1e-12 at every sample).
+
+Where the raw calls apply, whole chunks of steps run in C (:meth:`chunk_loop`,
+:mod:`fmu_ctrl.compiled.loop`): on a co-simulation plant, and on a model-exchange
+plant without a disturbance, whose periods C then integrates with the settings and
+the arithmetic of :class:`~fmu_ctrl.sim.sampled.HeldInputIntegration`'s scipy
+dopri5 (``held_dopri5.c``); results.csv is the per-step loop's, byte for byte.
 """
 
 from __future__ import annotations
@@ -38,7 +44,10 @@ from fmu_ctrl.compiled.loop import (
     FINISHED,
     FIRST_CHUNK,
     GET_FAILED,
+    INTEGRATION_FAILED,
     MAX_BEAT_EVERY,
+    MODEL_ASKED,
+    MODEL_FAILED,
     NONFINITE,
     SET_FAILED,
     STEP_FAILED,
@@ -46,6 +55,7 @@ from fmu_ctrl.compiled.loop import (
     ChunkLoop,
     next_chunk,
 )
+from fmu_ctrl.compiled.mirrors import LOOP_CALLS
 from fmu_ctrl.compiled.switching import CompiledSwitchingPID
 from fmu_ctrl.controllers.baselines import ComputedTorque, KnownSignPID
 from fmu_ctrl.controllers.deployment import deployment_column_names
@@ -53,7 +63,7 @@ from fmu_ctrl.controllers.nussbaum_pid import NussbaumPID
 from fmu_ctrl.controllers.sign_switching import SignSwitchingPID
 from fmu_ctrl.exceptions import SimulationError
 from fmu_ctrl.fmu.non_finite import refuse_non_finite
-from fmu_ctrl.fmu.plant import CoSimulationPlant
+from fmu_ctrl.fmu.plant import CoSimulationPlant, ModelExchangePlant, PlantFMU, step_end_refusal
 from fmu_ctrl.fmu.raw_fmi import (
     LAST_GOOD_STATUS,
     loop_handover,
@@ -73,11 +83,29 @@ from fmu_ctrl.sim.recording import (
 )
 from fmu_ctrl.sim.sampled import (
     HELD_INPUT_PLANTS,
+    HeldInputIntegration,
     SampledLoop,
     due_checkpoint,
+    integration_failure,
     sampled_velocity_estimator,
 )
 from fmu_ctrl.sim.status import limit_message
+
+
+def model_call_failure(plant: PlantFMU, call: int, completing: int, status: int) -> SimulationError:
+    """Return the error of model-exchange call `call` (``NPID_CALL_*``) that returned `status`.
+
+    Worded as the plant's methods word it: in a right-hand side (``completing`` 0) or
+    while the integrator step is completed (1).
+    """
+    function = LOOP_CALLS[call - 1]
+    if function == "fmi2CompletedIntegratorStep":
+        what = function
+    elif completing:
+        what = "evaluating outputs"
+    else:
+        what = "evaluating derivatives" if function == "fmi2GetDerivatives" else "setting states"
+    return plant.raw_call_failure(what, function, status)
 
 
 def violation(code: int, scenario: Scenario) -> str:
@@ -138,10 +166,14 @@ class CompiledSampledRun(SampledLoop):
         kind = HELD_INPUT_PLANTS[plant.interface]
         self.stepper = kind(plant, self.h, sim.substeps, sim.rtol, sim.atol)
         plant, self.disturbance = unwrapped(plant)  # the raw loops add tau_d themselves
-        raw = isinstance(plant, CoSimulationPlant) and raw_calls_apply(plant)
+        applies = raw_calls_apply(plant)
+        raw = isinstance(plant, CoSimulationPlant) and applies
         estimated = self.scenario.plant.velocity_estimator is not None
         measured = plant.has_velocities and not estimated
-        chunked = raw and (plant.has_velocities or estimated) and not os.environ.get(PER_STEP_ENV)
+        # In C: a co-simulation plant, or a model-exchange one without tau_d (which would
+        # change at every right-hand side); not with output.plant_variables to read.
+        in_c = raw or (applies and self.disturbance is None)
+        chunked = in_c and (plant.has_velocities or estimated) and not os.environ.get(PER_STEP_ENV)
         if chunked and self.recorder.read_extra is None:
             return self.chunk_loop(plant)
         return self.raw_loop(plant) if raw and measured else self.general_loop()
@@ -159,7 +191,7 @@ class CompiledSampledRun(SampledLoop):
         result.bounds = self.compiled.deployment_summary() if self.deployed else None
         return result
 
-    def chunk_loop(self, plant: CoSimulationPlant) -> str:
+    def chunk_loop(self, plant: CoSimulationPlant | ModelExchangePlant) -> str:
         """Run the sampled loop in C, a chunk of steps per foreign call (compiled/loop.py)."""
         scenario, sim, h = self.scenario, self.scenario.simulation, self.h
         handover, estimator = loop_handover(plant), scenario.plant.velocity_estimator
@@ -169,6 +201,9 @@ class CompiledSampledRun(SampledLoop):
         grid = {"period": h, "substeps": sim.substeps, "total": round(sim.stop_time / h),
                 "record_every": round(sim.output_interval / h)}  # fmt: skip
         loop = ChunkLoop(handover, self.compiled, grid, (kind, decay))
+        integration = self.stepper if isinstance(self.stepper, HeldInputIntegration) else None
+        if integration is not None:  # each period integrated in C, as the stepper would
+            loop.integrate_model(integration.states.tolist(), integration.settings())
         qd = loop.qd_estimate if kind else ctypes.byref(handover.y, 8 * scenario.joints)
         self.compiled.read_from(handover.y, qd, handover.y)
         self.compiled.write_to(handover.u)
@@ -186,6 +221,8 @@ class CompiledSampledRun(SampledLoop):
             return self.run_chunks(loop, grid["total"])
         finally:
             self.k, self.t = loop.loop.k, loop.loop.k * h
+            if integration is not None:
+                integration.rhs_evaluations = loop.rhs_evaluations
 
     def beat_callback(self, loop: ChunkLoop) -> object:
         """Return the callback C calls after fmi2DoStep calls: the beats, the wall-time limit.
@@ -246,6 +283,12 @@ class CompiledSampledRun(SampledLoop):
         if event in failures:
             function, t = failures[event]
             raise step_failure(plant, function, state.status, t)
+        if event == MODEL_FAILED:
+            raise model_call_failure(plant, state.failed_call, state.code, state.status)
+        if event == INTEGRATION_FAILED:
+            raise integration_failure(state.t_failed, self.h, state.code)
+        if event == MODEL_ASKED:
+            raise step_end_refusal(plant.path.name, state.t_failed, state.code == 1)
         raise SimulationError(f"the compiled loop stopped at t = {state.t:g} with event {event}, "
                               "which the recorder does not confirm")  # fmt: skip
 

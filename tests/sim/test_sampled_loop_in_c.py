@@ -1,5 +1,8 @@
 """The compiled sampled loop run in C in chunks of steps: the same results.csv, byte for byte, as
-the per-step compiled loop, and the same ending when a limit or the plant stops a run."""
+the per-step compiled loop, and the same ending when a limit or the plant stops a run.
+
+Both interfaces: a co-simulation plant stepped by fmi2DoStep, a model-exchange plant whose
+periods C integrates (held_dopri5.c) where the per-step loop has scipy's dopri5 do it."""
 
 import json
 from pathlib import Path
@@ -20,8 +23,11 @@ from fmu_ctrl.sim.sampled_compiled import PER_STEP_ENV
 H = 2e-4
 
 
+INTERFACES = ("co_simulation", "model_exchange")
+
+
 def sampled(tmp_path: Path, base: str, plant: dict | None = None, **simulation) -> Path:
-    """`base` in sampled mode on the co-simulation arm, compiled controller."""
+    """`base` sampled on the arm (co-simulation unless `plant` says), compiled controller."""
     doc = json.loads((ROOT / "scenarios" / base).read_text())
     doc["plant"].update({"interface": "co_simulation", **(plant or {})})
     doc["simulation"] = {"mode": "sampled", "period": H, "stop_time": 0.4,
@@ -45,13 +51,14 @@ def both_loops(path: Path, monkeypatch: pytest.MonkeyPatch) -> dict:
     return runs
 
 
-def assert_same(runs: dict) -> None:
+def assert_same(runs: dict, counts: bool = True) -> None:
+    """Assert both runs alike: rows, ending, bounds, and the work counters if `counts`."""
     chunks, steps = runs["chunks"], runs["per step"]
     assert chunks.controller_implementation == steps.controller_implementation == "compiled"
     assert results_csv(chunks.data) == results_csv(steps.data)
     assert (chunks.status, chunks.message) == (steps.status, steps.message)
-    assert chunks.end_time == steps.end_time and chunks.solver_stats == steps.solver_stats
-    assert chunks.bounds == steps.bounds
+    assert chunks.end_time == steps.end_time and chunks.bounds == steps.bounds
+    assert chunks.solver_stats == steps.solver_stats or not counts
 
 
 @pytest.mark.parametrize(
@@ -73,16 +80,41 @@ def assert_same(runs: dict) -> None:
         ("unknown_direction.json", {}, {"period": 0.001}),  # sign switching, no layer
     ],
 )
+@pytest.mark.parametrize("interface", INTERFACES)
 def test_loop_in_c_writes_the_per_step_loops_results_csv(tmp_path, monkeypatch, base, plant,
-                                                         simulation):  # fmt: skip
+                                                         simulation, interface):  # fmt: skip
+    plant = {**plant, "interface": interface}
     runs = both_loops(sampled(tmp_path, base, plant, **simulation), monkeypatch)
     assert runs["chunks"].status == "ok", runs["chunks"].message
     assert len(runs["chunks"].data) > 10
     assert_same(runs)
 
 
-def test_the_loop_in_c_is_the_one_that_runs(tmp_path, monkeypatch):
-    """With the per-step loops broken, a run on the co-simulation arm still completes."""
+@pytest.mark.parametrize(
+    "simulation",
+    [
+        {"period": 0.005, "rtol": 1e-11, "atol": 1e-12},
+        {"period": 0.01, "rtol": 1e-9},
+        {"rtol": 1e-3},
+    ],
+    ids=["tight", "long-period", "loose"],
+)
+def test_model_exchange_periods_integrated_in_c_are_scipys_states(tmp_path, monkeypatch,
+                                                                  simulation):  # fmt: skip
+    """Tolerances that make dopri5 take several steps a period, and reject some: same doubles."""
+    path = sampled(tmp_path, "paper.json", {"interface": "model_exchange"}, stop_time=1.0,
+                   output_interval=0.01, **simulation)  # fmt: skip
+    runs = both_loops(path, monkeypatch)
+    stats = runs["chunks"].solver_stats
+    assert runs["chunks"].status == "ok", runs["chunks"].message
+    if simulation["rtol"] < 1e-10:  # a first step of h rejected, then several steps, a period
+        assert stats["plant_rhs_evaluations"] > 1.5 * 7 * stats["control_steps"]
+    assert_same(runs)
+
+
+@pytest.mark.parametrize("interface", INTERFACES)
+def test_the_loop_in_c_is_the_one_that_runs(tmp_path, monkeypatch, interface):
+    """With the per-step loops broken, a run on the arm still completes."""
 
     def broken(self):
         raise AssertionError("the per-step loop ran")
@@ -97,39 +129,55 @@ def test_the_loop_in_c_is_the_one_that_runs(tmp_path, monkeypatch):
         return original(self, k_end)
 
     monkeypatch.setattr(chunk_module.ChunkLoop, "run", counted)
-    result = simulate(load_scenario(sampled(tmp_path, "paper.json")))
+    path = sampled(tmp_path, "paper.json", {"interface": interface})
+    result = simulate(load_scenario(path))
     assert result.status == "ok" and len(calls) < round(0.4 / H) / 10  # whole chunks per call
 
 
+@pytest.mark.parametrize("interface", INTERFACES)
 @pytest.mark.parametrize(
     "limits",
     [{"max_abs_u": 0.2}, {"max_zeta": 0.5}, {"max_abs_q": 1.0}],
     ids=["command", "zeta", "row"],
 )
 def test_a_broken_limit_ends_both_loops_at_the_same_step_with_the_same_rows(
-    tmp_path, monkeypatch, limits
+    tmp_path, monkeypatch, limits, interface
 ):
-    path = sampled(tmp_path, "paper.json", stop_time=3.0, output_interval=0.01, limits=limits)
+    path = sampled(tmp_path, "paper.json", {"interface": interface}, stop_time=3.0,
+                   output_interval=0.01, limits=limits)  # fmt: skip
     runs = both_loops(path, monkeypatch)
     assert runs["chunks"].status == "diverged", runs["chunks"].message
     assert_same(runs)
 
 
 @pytest.mark.parametrize(
-    ("fault", "line"), [("nan_output", "q[2]"), ("discard", "fmi2DoStep"), ("fatal", "fmi2DoStep")]
+    ("fault", "interface", "line"),
+    [
+        ("nan_output", "cs", "q[2]"),
+        ("discard", "cs", "fmi2DoStep"),
+        ("fatal", "cs", "fmi2DoStep"),
+        ("nan_output", "me", "q[2]"),
+        ("derivative_error", "me", "evaluating derivatives failed: fmi2GetDerivatives failed"),
+        ("fatal", "me", "fmi2GetDerivatives failed with status 4 (fatal)"),
+        ("nan_derivative", "me", "(dopri5) failed between t = 0.999 and 1 s (code -3)"),
+    ],
 )
 def test_a_failing_plant_ends_both_loops_with_the_same_line(tmp_path, monkeypatch, fault_fmu,
-                                                            fault, line):  # fmt: skip
-    path = fault_scenario(tmp_path, fault_fmu(fault, "cs"), stop_time=2.0, mode="sampled",
+                                                            fault, interface, line):  # fmt: skip
+    path = fault_scenario(tmp_path, fault_fmu(fault, interface), stop_time=2.0, mode="sampled",
                           period=0.001, controller_implementation="compiled")  # fmt: skip
     runs = both_loops(path, monkeypatch)
     assert runs["chunks"].status == "failed"
     assert line in runs["chunks"].message
-    assert_same(runs)
+    # scipy's dopri5 goes on calling a right-hand side that raised (thousands of times, the
+    # failing FMU included) before the error comes out; C stops at the failed call.
+    assert_same(runs, counts=fault not in ("derivative_error", "fatal") or interface == "cs")
 
 
-def test_the_watchdog_counts_every_do_step_made_in_c(tmp_path, monkeypatch):
-    path = sampled(tmp_path, "paper.json", substeps=2)
+@pytest.mark.parametrize("interface", INTERFACES)
+def test_the_watchdog_counts_every_call_made_in_c(tmp_path, monkeypatch, interface):
+    """Every fmi2DoStep, or every derivative and completed step, beats as in the per-step loop."""
+    path = sampled(tmp_path, "paper.json", {"interface": interface}, substeps=2)
     counts = {}
     for loop in ("chunks", "per step"):
         if loop == "per step":
