@@ -181,8 +181,17 @@ static int set_point(NpidLoop *loop, double t, const double *x, int *status)
 static int model_derivatives(void *context, double t, const double *x, double *dx)
 {
     NpidLoop *loop = context;
-    int status, call = set_point(loop, t, x, &status);
+    int status, call;
 
+    if (loop->disturbance_rows != 0) { /* u held, tau_d(t) (DisturbedPlant.set_time_and_states) */
+        status = write_command(loop, t);
+        if (status > NPID_LAST_GOOD_STATUS) {
+            loop->status = status;
+            loop->pending = NPID_LOOP_SET_FAILED;
+            return 1;
+        }
+    }
+    call = set_point(loop, t, x, &status);
     if (call != 0) {
         loop->pending = model_failed(loop, call, 0, status, t);
         return 1;
@@ -224,6 +233,7 @@ static int complete_step(NpidLoop *loop, double t)
         loop->t_failed = t;
         return NPID_LOOP_MODEL_ASKED;
     }
+    loop->t_input = t; /* the next sample's command carries tau_d at the step's end */
     return NPID_LOOP_CHUNK_DONE;
 }
 

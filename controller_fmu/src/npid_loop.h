@@ -126,7 +126,8 @@ typedef struct {
     long since_beat;            /* calls not yet told (the caller takes the rest) */
     /* the disturbance tau_d(t) at the plant input (fmu_ctrl/sim/disturbance.py), none when
      * disturbance_rows is 0: the FMU is then handed u + tau_d(t) (the raw path's mapping
-     * scales nothing), t the doStep's start, or at a sample the last doStep's end (0 first) */
+     * scales nothing), t the doStep's start or the right-hand side's time, or at a sample the
+     * last doStep's or integrator step's end (0 first) */
     int disturbance_rows;       /* k >= 2 rows of the table */
     const double *disturbance_times;  /* k non-decreasing times, a time twice is a step */
     const double *disturbance_values; /* [row][joint], in the FMU input's unit */

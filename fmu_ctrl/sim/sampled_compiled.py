@@ -13,7 +13,7 @@ loop's to rounding (the tests hold q and u to 1e-12 at every sample).
 
 Where the raw calls apply, whole chunks of steps run in C (:meth:`chunk_loop`,
 :mod:`fmu_ctrl.compiled.loop`): on a co-simulation plant, and on a model-exchange
-plant without a disturbance, whose periods C then integrates with the settings and
+plant, whose periods C then integrates with the settings and
 the arithmetic of :class:`~fmu_ctrl.sim.sampled.HeldInputIntegration`'s scipy
 dopri5 (``held_dopri5.c``); results.csv is the per-step loop's, byte for byte.
 """
@@ -170,10 +170,8 @@ class CompiledSampledRun(SampledLoop):
         raw = isinstance(plant, CoSimulationPlant) and applies
         estimated = self.scenario.plant.velocity_estimator is not None
         measured = plant.has_velocities and not estimated
-        # In C: a co-simulation plant, or a model-exchange one without tau_d (which would
-        # change at every right-hand side); not with output.plant_variables to read.
-        in_c = raw or (applies and self.disturbance is None)
-        chunked = in_c and (plant.has_velocities or estimated) and not os.environ.get(PER_STEP_ENV)
+        velocities = plant.has_velocities or estimated
+        chunked = applies and velocities and not os.environ.get(PER_STEP_ENV)
         if chunked and self.recorder.read_extra is None:
             return self.chunk_loop(plant)
         return self.raw_loop(plant) if raw and measured else self.general_loop()

@@ -15,6 +15,7 @@ import pytest
 from helpers.table_inputs import disturbed
 
 from fmu_ctrl.compiled.controller import compiler_available
+from fmu_ctrl.outputs.write import results_csv
 from fmu_ctrl.scenario.scenario import scenario_from_dict
 from fmu_ctrl.sim.master import simulate
 from fmu_ctrl.sim.sampled_compiled import PER_STEP_ENV, CompiledSampledRun
@@ -26,6 +27,8 @@ CASES = [  # interface, input scales, per-step env, the loop that must run
     ("co_simulation", UNIT, False, "chunk_loop"),
     ("co_simulation", UNIT, True, "raw_loop"),
     ("co_simulation", SCALED, False, "general_loop"),
+    ("model_exchange", UNIT, False, "chunk_loop"),  # tau_d at every right-hand side, in C
+    ("model_exchange", UNIT, True, "general_loop"),
     ("model_exchange", SCALED, False, "general_loop"),
     ("continuous", UNIT, False, None),  # CompiledClosedLoop (unscaled model exchange)
 ]
@@ -115,3 +118,18 @@ def test_a_scaled_continuous_run_with_a_disturbance_takes_the_python_loop(tmp_pa
     doc["simulation"]["stop_time"] = 0.2
     result = run(doc, tmp_path, "compiled")  # not refused: the run says which loop ran
     assert result.status == "ok" and result.controller_implementation == "python"
+
+
+@pytest.mark.parametrize("interface", ["co_simulation", "model_exchange"])
+def test_the_loop_in_c_writes_the_per_step_loops_results_csv_with_a_disturbance(
+    tmp_path, monkeypatch, interface
+):
+    """Byte for byte: tau_d at the same times with the same arithmetic in C and per step."""
+    doc = scenario_doc(tmp_path, interface, UNIT)
+    ran = loops_run(monkeypatch)
+    chunks = run(doc, tmp_path, "compiled")
+    monkeypatch.setenv(PER_STEP_ENV, "1")
+    steps = run(doc, tmp_path, "compiled")
+    assert ran[0] == "chunk_loop" and ran[1] != "chunk_loop" and chunks.status == "ok"
+    assert results_csv(chunks.data) == results_csv(steps.data)
+    assert chunks.solver_stats == steps.solver_stats

@@ -162,6 +162,7 @@ def test_a_broken_limit_ends_both_loops_at_the_same_step_with_the_same_rows(
         ("nan_derivative", "me", "(dopri5) failed between t = 0.999 and 1 s (code -3)"),
     ],
 )
+@pytest.mark.filterwarnings("ignore:dopri5:UserWarning")  # scipy's, on the per-step loop's NaN
 def test_a_failing_plant_ends_both_loops_with_the_same_line(tmp_path, monkeypatch, fault_fmu,
                                                             fault, interface, line):  # fmt: skip
     path = fault_scenario(tmp_path, fault_fmu(fault, interface), stop_time=2.0, mode="sampled",
