@@ -96,6 +96,7 @@ class HeldInputIntegration(HeldInputPlant):
         self.rtol, self.atol = rtol, atol
         self.rhs_evaluations = 0
         self.states = self.plant.states()
+        self._failure: BaseException | None = None  # what a right-hand side raised
         self._integrator = ode(self._plant_derivative).set_integrator(
             "dopri5", rtol=rtol, atol=atol, nsteps=self.MAX_STEPS, first_step=period
         )  # first_step: skip dopri5's initial-step estimate, it costs two evaluations
@@ -106,15 +107,27 @@ class HeldInputIntegration(HeldInputPlant):
                 "max_steps": self.MAX_STEPS}  # fmt: skip
 
     def _plant_derivative(self, t: float, x: np.ndarray) -> list[float]:
+        # scipy's dopri5 goes on calling a right-hand side that raised (thousands of times);
+        # after a failure the FMU is not called again (FMI forbids it after fmi2Fatal), NaN
+        # ends the integration, and advance() raises what the FMU call raised.
+        if self._failure is not None:
+            return [math.nan] * len(x)
         self.rhs_evaluations += 1
-        self.plant.set_time_and_states(t, x)
-        return self.plant.state_derivatives()
+        try:
+            self.plant.set_time_and_states(t, x)
+            return self.plant.state_derivatives()
+        except BaseException as exc:  # noqa: BLE001 - raised again by advance()
+            self._failure = exc
+            return [math.nan] * len(x)
 
     def advance(self, t: float) -> None:
         """Advance the plant from t to t + h."""
         integrator = self._integrator
         integrator.set_initial_value(self.states, t)  # restart: u jumps at every sample
         self.states = integrator.integrate(t + self.period)
+        if self._failure is not None:
+            failure, self._failure = self._failure, None
+            raise failure
         if not integrator.successful():
             raise integration_failure(t, self.period, integrator.get_return_code())
         self.plant.completed_integrator_step(t + self.period, self.states)

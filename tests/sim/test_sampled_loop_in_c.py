@@ -51,14 +51,14 @@ def both_loops(path: Path, monkeypatch: pytest.MonkeyPatch) -> dict:
     return runs
 
 
-def assert_same(runs: dict, counts: bool = True) -> None:
-    """Assert both runs alike: rows, ending, bounds, and the work counters if `counts`."""
+def assert_same(runs: dict) -> None:
+    """Assert both runs alike: rows, ending, bounds, work counters."""
     chunks, steps = runs["chunks"], runs["per step"]
     assert chunks.controller_implementation == steps.controller_implementation == "compiled"
     assert results_csv(chunks.data) == results_csv(steps.data)
     assert (chunks.status, chunks.message) == (steps.status, steps.message)
     assert chunks.end_time == steps.end_time and chunks.bounds == steps.bounds
-    assert chunks.solver_stats == steps.solver_stats or not counts
+    assert chunks.solver_stats == steps.solver_stats
 
 
 @pytest.mark.parametrize(
@@ -170,9 +170,7 @@ def test_a_failing_plant_ends_both_loops_with_the_same_line(tmp_path, monkeypatc
     runs = both_loops(path, monkeypatch)
     assert runs["chunks"].status == "failed"
     assert line in runs["chunks"].message
-    # scipy's dopri5 goes on calling a right-hand side that raised (thousands of times, the
-    # failing FMU included) before the error comes out; C stops at the failed call.
-    assert_same(runs, counts=fault not in ("derivative_error", "fatal") or interface == "cs")
+    assert_same(runs)
 
 
 @pytest.mark.parametrize("interface", INTERFACES)
