@@ -34,17 +34,20 @@ assert set(DISCRETIZATION_NUMBERS) == set(DISCRETIZATIONS)
 LOOP_EVENTS = ("CHUNK_DONE", "FINISHED", "ROW_LIMIT", "COMMAND", "NONFINITE", "GET_FAILED",
                "SET_FAILED", "STEP_FAILED", "STOPPED", "MODEL_FAILED", "INTEGRATION_FAILED",
                "MODEL_ASKED")  # fmt: skip
-#: The model-exchange calls a ``NPID_LOOP_MODEL_FAILED`` names (``NPID_CALL_*``, from 1).
-LOOP_CALLS = ("fmi2SetTime", "fmi2SetContinuousStates", "fmi2GetDerivatives", "fmi2GetReal",
-              "fmi2CompletedIntegratorStep")  # fmt: skip
-LOOP_CALL_NAMES = ("SET_TIME", "SET_STATES", "DERIVATIVES", "GET_REAL", "COMPLETED")
+#: The model-exchange calls a ``NPID_LOOP_MODEL_FAILED`` names: ``NPID_CALL_<key>``, numbered
+#: from 1 in this order, and the fmi2 function each is.
+LOOP_CALLS: dict[str, str] = {
+    "SET_TIME": "fmi2SetTime", "SET_STATES": "fmi2SetContinuousStates",
+    "DERIVATIVES": "fmi2GetDerivatives", "GET_REAL": "fmi2GetReal",
+    "COMPLETED": "fmi2CompletedIntegratorStep",
+}  # fmt: skip
 #: Each of those numbers by the name of its C constant (checked against C: ``constant_checks``).
 C_CONSTANTS: dict[str, int] = {
     **{NUSSBAUM_REGISTRY[name].c_name: i for name, i in NUSSBAUM_NUMBERS.items()},
     **{f"NPID_AW_{name.upper()}": i for name, i in ANTI_WINDUP_NUMBERS.items()},
     **{f"NPID_{name.upper()}": i for name, i in DISCRETIZATION_NUMBERS.items()},
     **{f"NPID_LOOP_{name}": i for i, name in enumerate(LOOP_EVENTS)},
-    **{f"NPID_CALL_{name}": i + 1 for i, name in enumerate(LOOP_CALL_NAMES)},
+    **{f"NPID_CALL_{name}": i + 1 for i, name in enumerate(LOOP_CALLS)},
 }
 #: ``NpidBeat`` of ``npid_loop.h``: told of fmi2DoStep calls made in C, nonzero stops the loop.
 BEAT = ctypes.CFUNCTYPE(c_int, c_long)

@@ -98,7 +98,7 @@ def model_call_failure(plant: PlantFMU, call: int, completing: int, status: int)
     Worded as the plant's methods word it: in a right-hand side (``completing`` 0) or
     while the integrator step is completed (1).
     """
-    function = LOOP_CALLS[call - 1]
+    function = list(LOOP_CALLS.values())[call - 1]
     if function == "fmi2CompletedIntegratorStep":
         what = function
     elif completing:

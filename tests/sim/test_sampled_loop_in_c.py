@@ -193,3 +193,27 @@ def test_chunks_grow_and_shrink_toward_their_wall_time_and_stay_in_bounds():
     assert next_chunk(1, 1.0) == 1
     assert next_chunk(MAX_CHUNK, 0.0) == MAX_CHUNK
     assert next_chunk(64, CHUNK_SECONDS) == 64
+
+
+@pytest.mark.parametrize(
+    ("call", "completing", "what", "function"),
+    [
+        (1, 0, "setting states", "fmi2SetTime"),
+        (2, 0, "setting states", "fmi2SetContinuousStates"),
+        (3, 0, "evaluating derivatives", "fmi2GetDerivatives"),
+        (1, 1, "evaluating outputs", "fmi2SetTime"),
+        (4, 1, "evaluating outputs", "fmi2GetReal"),
+        (5, 1, "fmi2CompletedIntegratorStep", "fmi2CompletedIntegratorStep"),
+    ],
+)
+def test_a_model_exchange_call_failing_in_c_is_worded_as_the_plants_methods_word_it(
+    call, completing, what, function
+):
+    """The words of FmiFailure around the same call in ModelExchangePlant's methods."""
+
+    class Plant:
+        def raw_call_failure(self, what: str, function: str, status: int) -> tuple:
+            return what, function, status
+
+    failure = sampled_compiled.model_call_failure(Plant(), call, completing, 3)
+    assert failure == (what, function, 3)
