@@ -35,13 +35,14 @@ from run import PAPER, PERIOD, machine, sampled, with_simulation
 
 from fmu_ctrl.builtin.build import builtin_plant_fmu, c_compiler
 from fmu_ctrl.builtin.c_sources import controller_sources
-from fmu_ctrl.compiled.controller import npid_parameters
+from fmu_ctrl.compiled.controller import EQUATION_SOURCES, SAMPLER_SOURCES, npid_parameters
 from fmu_ctrl.scenario.scenario import Scenario, load_scenario
 from fmu_ctrl.sim.master import build_controller, simulate
 from fmu_ctrl.sim.sampled_compiled import PER_STEP_ENV
 
 HERE = Path(__file__).resolve().parent
-C_SOURCES = ("nussbaum_pid.c", "npid_sampler.c", "npid_deployment.c")
+#: The controller's C the reference links: the equations and the sampler, as the library has them.
+C_SOURCES = tuple(name for name in (*EQUATION_SOURCES, *SAMPLER_SOURCES) if name.endswith(".c"))
 
 
 def build_reference(folder: Path) -> Path:
