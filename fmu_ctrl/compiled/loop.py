@@ -186,8 +186,8 @@ class ChunkLoop:
         self.loop.count = 0
         return rows
 
-    def take_do_steps(self) -> int:
-        """Return the doStep (or derivative) calls made and not yet told to the beat callback."""
+    def take_beat_calls(self) -> int:
+        """Return the calls (doSteps, or derivatives and step ends) not yet told to the beat."""
         calls, self.loop.since_beat = self.loop.since_beat, 0
         return calls
 

@@ -256,7 +256,7 @@ class CompiledSampledRun(SampledLoop):
                 message = self.recorder.add(row)
                 if message:
                     return message
-            beats(loop.take_do_steps())  # the watchdog's progress, the wall-time limit
+            beats(loop.take_beat_calls())  # the watchdog's progress, the wall-time limit
             if event != CHUNK_DONE:
                 return self.chunk_ending(event, loop)
             message = checkpoint(self.started, sim.limits, self.progress, loop.loop.t)
